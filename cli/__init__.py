@@ -1,0 +1,1 @@
+"""The ``telekit`` command-line application (installed as ``telekit.cli``)."""

@@ -1,0 +1,73 @@
+"""Entry point of the ``telekit`` command.
+
+The CLI is thin: each command parses its options, calls one library function and prints
+(with rich, or JSON with ``--json``). Command modules are listed in ``COMMAND_MODULES``; each
+exposes ``COMMANDS``, a list of ``(group, click.Command)`` where group is ``""`` for a
+top-level command or the name of a group below (``"sim"``, ``"bench"``, ``"eval"``).
+"""
+
+from __future__ import annotations
+
+import importlib
+
+import click
+
+from telekit.errors import UserError
+
+__all__ = ["main", "cli"]
+
+COMMAND_MODULES = (
+    "telekit.cli.sim",
+)
+
+
+class TelekitGroup(click.Group):
+    """A click group that turns :class:`UserError` into ``Error: ...`` and exit code 1."""
+
+    def invoke(self, ctx: click.Context):
+        try:
+            return super().invoke(ctx)
+        except UserError as exc:
+            raise click.ClickException(str(exc)) from None
+
+
+@click.group(cls=TelekitGroup, context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="telekit")
+def cli() -> None:
+    """Open-vocabulary shared-autonomy teleoperation: simulator, perception, mapping, control."""
+
+
+@cli.group()
+def sim() -> None:
+    """PyBullet testbed: look at the scenes and record multi-camera RGB-D."""
+
+
+@cli.group()
+def bench() -> None:
+    """Timing benchmarks (median and p95, side by side with a peer where one exists)."""
+
+
+@cli.group(name="eval")
+def eval_group() -> None:
+    """Evaluations that reproduce the paper's experiments."""
+
+
+GROUPS = {"": cli, "sim": sim, "bench": bench, "eval": eval_group}
+
+
+def _register_commands() -> None:
+    for module_name in COMMAND_MODULES:
+        module = importlib.import_module(module_name)
+        for group_name, command in module.COMMANDS:
+            GROUPS[group_name].add_command(command)
+
+
+_register_commands()
+
+
+def main() -> None:
+    cli(prog_name="telekit")
+
+
+if __name__ == "__main__":
+    main()

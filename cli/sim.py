@@ -1,0 +1,3 @@
+"""``telekit sim ...`` commands (filled in by the simulator module)."""
+
+COMMANDS: list = []

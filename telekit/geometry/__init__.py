@@ -1,0 +1,1 @@
+"""Rigid transforms, camera projection and dense distance grids shared by all stages."""

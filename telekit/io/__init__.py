@@ -1,0 +1,1 @@
+"""Reading and writing RGB-D recordings (TUM layout + camera.json)."""

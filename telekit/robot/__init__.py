@@ -1,0 +1,1 @@
+"""The Robot interface that the simulator (telekit.sim) and the Spot backend implement."""
