@@ -1,0 +1,1 @@
+"""Collision-aware MPPI, potential-field assistance and the shared/autonomous modes."""

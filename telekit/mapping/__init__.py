@@ -1,0 +1,1 @@
+"""Online volumetric mapping: static TSDF, dynamic target layer, ESDF snapshots."""

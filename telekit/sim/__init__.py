@@ -1,0 +1,1 @@
+"""PyBullet testbed: the Spot-style robot, the industrial scenes and simulation-only services."""
