@@ -310,7 +310,7 @@
   <joint name="frontleft_camera_joint" type="fixed">
     <parent link="body"/>
     <child link="frontleft_optical"/>
-    <origin xyz="0.43 0.06 0.02" rpy="-1.83259571 0 -1.78023584"/>
+    <origin xyz="0.43 0.06 0.02" rpy="-1.53588974 0 -1.78023584"/>
   </joint>
 
   <link name="frontleft_optical">
@@ -324,7 +324,7 @@
   <joint name="frontright_camera_joint" type="fixed">
     <parent link="body"/>
     <child link="frontright_optical"/>
-    <origin xyz="0.43 -0.06 0.02" rpy="-1.83259571 0 -1.36135682"/>
+    <origin xyz="0.43 -0.06 0.02" rpy="-1.53588974 0 -1.36135682"/>
   </joint>
 
   <link name="frontright_optical">

@@ -5,7 +5,7 @@ description: a power drill on a box, a marked place zone on another box, traffic
 robot:
   base_position_m: [0.0, 0.0, 0.52]
   base_yaw_rad: 0.0
-  ready_pose_rad: {arm_sh0: 0.0, arm_sh1: -1.83, arm_el0: 2.566, arm_el1: 0.0, arm_wr0: -0.736, arm_wr1: 0.0}  # tool 0.75 m ahead, level
+  ready_pose_rad: {arm_sh0: 0.3, arm_sh1: -1.83, arm_el0: 2.566, arm_el1: 0.0, arm_wr0: -0.05, arm_wr1: 0.0}  # hand above the boxes, looking down
 jitter:
   position_m: 0.03
   yaw_rad: 0.2

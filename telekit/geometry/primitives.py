@@ -101,12 +101,15 @@ def _capsule(p: np.ndarray, size: tuple[float, ...]) -> np.ndarray:
 
 
 def _cone(p: np.ndarray, size: tuple[float, ...]) -> np.ndarray:
-    """Exact distance to a solid cone: 2-D distance to its meridian triangle (q, z)."""
+    """Exact distance to a solid cone: 2-D distance to its meridian triangle (q, z).
+
+    Only the base and the slanted side are surfaces; the triangle's third edge is the axis.
+    """
     r, h = size
     q = np.stack([np.linalg.norm(p[..., :2], axis=-1), p[..., 2]], axis=-1)
     vertices = np.array([[0.0, 0.0], [r, 0.0], [0.0, h]])
     dist = np.full(q.shape[:-1], np.inf)
-    for a, b in ((vertices[0], vertices[1]), (vertices[1], vertices[2]), (vertices[2], vertices[0])):
+    for a, b in ((vertices[0], vertices[1]), (vertices[1], vertices[2])):
         edge = b - a
         t = np.clip(((q - a) @ edge) / (edge @ edge), 0, 1)
         dist = np.minimum(dist, np.linalg.norm(q - (a + t[..., None] * edge), axis=-1))

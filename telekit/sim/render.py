@@ -22,12 +22,15 @@ _OPTICAL_T_GL = np.diag([1.0, -1.0, -1.0, 1.0])
 def opengl_matrices(intrinsics: PinholeIntrinsics, world_T_camera: np.ndarray, near_m: float,
                     far_m: float) -> tuple[list[float], list[float]]:
     """Column-major (view, projection) matrices for ``pybullet.getCameraImage``."""
+    # TinyRenderer samples pixel i at raster coordinate i (and flips rows), so the principal
+    # point enters as cx and cy + 1 to put pixel centres at integer (u, v) as in project_points
+    # (tests/sim/test_camera_model.py checks the silhouette to within a pixel).
     gl_T_world = invert_transform(world_T_camera @ _OPTICAL_T_GL)
     w, h = intrinsics.width, intrinsics.height
     n, f = near_m, far_m
     projection = np.array([
-        [2 * intrinsics.fx / w, 0.0, 1 - 2 * (intrinsics.cx + 0.5) / w, 0.0],
-        [0.0, 2 * intrinsics.fy / h, 2 * (intrinsics.cy + 0.5) / h - 1, 0.0],
+        [2 * intrinsics.fx / w, 0.0, 1 - 2 * intrinsics.cx / w, 0.0],
+        [0.0, 2 * intrinsics.fy / h, 2 * (intrinsics.cy + 1.0) / h - 1, 0.0],
         [0.0, 0.0, -(f + n) / (f - n), -2 * f * n / (f - n)],
         [0.0, 0.0, -1.0, 0.0],
     ])
