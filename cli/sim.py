@@ -48,7 +48,8 @@ def show(scene: str, out_path: Path, seed: int | None, gui: bool, as_json: bool)
     for name, cam in stats.items():
         lo_hi = cam["depth_range_m"]
         depth = f"{lo_hi[0]:.2f}-{lo_hi[1]:.2f} m" if lo_hi else "no depth"
-        console.print(f"  camera {name:<10} depth {depth}, sees {', '.join(cam['visible_objects'])}")
+        seen = ", ".join(cam["visible_objects"])
+        console.print(f"  camera {name:<10} depth {depth}, sees {seen}")
 
 
 @click.command("record")

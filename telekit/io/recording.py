@@ -110,7 +110,8 @@ def read_camera_json(path: Path) -> tuple[PinholeIntrinsics, float]:
         try:
             values[name] = float(data[name])
         except (TypeError, ValueError):
-            raise UserError(f"{path}: field '{name}' must be a number, got {data[name]!r}") from None
+            raise UserError(f"{path}: field '{name}' must be a number, got {data[name]!r}"
+                            ) from None
         if not np.isfinite(values[name]) or (name != "cx" and name != "cy" and values[name] <= 0):
             raise UserError(f"{path}: field '{name}' must be a positive finite number")
     intrinsics = PinholeIntrinsics(fx=values["fx"], fy=values["fy"], cx=values["cx"],

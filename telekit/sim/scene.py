@@ -130,7 +130,8 @@ def _shape(data: dict, where: str) -> ShapeSpec:
     if kind not in SHAPE_SIZES:
         raise UserError(f"{where}.kind: {kind!r} is not one of {sorted(SHAPE_SIZES)}")
     return ShapeSpec(kind=kind, size=_vector(data.get("size"), SHAPE_SIZES[kind], f"{where}.size"),
-                     position_m=_vector(data.get("position_m", (0, 0, 0)), 3, f"{where}.position_m"),
+                     position_m=_vector(data.get("position_m", (0, 0, 0)), 3,
+                                        f"{where}.position_m"),
                      rpy_rad=_vector(data.get("rpy_rad", (0, 0, 0)), 3, f"{where}.rpy_rad"),
                      rgba=_vector(data.get("rgba", (0.7, 0.7, 0.7, 1)), 4, f"{where}.rgba"),
                      collision=bool(data.get("collision", True)))

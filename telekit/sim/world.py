@@ -87,24 +87,41 @@ def _visual_and_collision(client: int, shape: ShapeSpec) -> tuple[int, int]:
     return visual, collision
 
 
+def _shape_volume_m3(shape: ShapeSpec) -> float:
+    size = shape.size
+    if shape.kind == "box":
+        return float(np.prod(size))
+    if shape.kind == "sphere":
+        return 4 / 3 * np.pi * size[0] ** 3
+    if shape.kind == "cone":
+        return np.pi * size[0] ** 2 * size[1] / 3
+    caps = 4 / 3 * np.pi * size[0] ** 3 if shape.kind == "capsule" else 0.0
+    return np.pi * size[0] ** 2 * size[1] + caps
+
+
 def _build_primitive_object(client: int, spec: ObjectSpec, world_T_object: np.ndarray) -> int:
-    """One rigid body per object: the first shape is the base, the others fixed links."""
+    """One rigid body per object: the first shape is the base, the others fixed links.
+
+    The mass is split over the shapes by volume, each shape's share at its centre, so that a
+    compound object (the drill) has a realistic centre of mass.
+    """
     pairs = [_visual_and_collision(client, s) for s in spec.shapes]
-    position = world_T_object[:3, 3].tolist()
-    orientation = matrix_to_quat_xyzw(world_T_object[:3, :3]).tolist()
-    base_visual, base_collision = pairs[0]
-    rest = pairs[1:]
+    volumes = np.array([_shape_volume_m3(s) if s.collision else 0.0 for s in spec.shapes])
+    masses = spec.mass_kg * volumes / max(volumes.sum(), 1e-12)
+    centres = [list(s.position_m) for s in spec.shapes]
+    (base_visual, base_collision), rest = pairs[0], pairs[1:]
     n = len(rest)
     return pb.createMultiBody(
-        baseMass=spec.mass_kg if spec.mass_kg > 0 and n == 0 else (spec.mass_kg / (n + 1)),
-        baseCollisionShapeIndex=base_collision, baseVisualShapeIndex=base_visual,
-        basePosition=position, baseOrientation=orientation,
-        linkMasses=[spec.mass_kg / (n + 1)] * n,
-        linkCollisionShapeIndices=[c for _, c in rest], linkVisualShapeIndices=[v for v, _ in rest],
-        linkPositions=[[0, 0, 0]] * n, linkOrientations=[[0, 0, 0, 1]] * n,
-        linkInertialFramePositions=[[0, 0, 0]] * n, linkInertialFrameOrientations=[[0, 0, 0, 1]] * n,
-        linkParentIndices=[0] * n, linkJointTypes=[pb.JOINT_FIXED] * n,
-        linkJointAxis=[[0, 0, 1]] * n, physicsClientId=client)
+        baseMass=float(masses[0]), baseCollisionShapeIndex=base_collision,
+        baseVisualShapeIndex=base_visual, baseInertialFramePosition=centres[0],
+        basePosition=world_T_object[:3, 3].tolist(),
+        baseOrientation=matrix_to_quat_xyzw(world_T_object[:3, :3]).tolist(),
+        linkMasses=masses[1:].tolist(), linkCollisionShapeIndices=[c for _, c in rest],
+        linkVisualShapeIndices=[v for v, _ in rest], linkPositions=[[0, 0, 0]] * n,
+        linkOrientations=[[0, 0, 0, 1]] * n, linkInertialFramePositions=centres[1:],
+        linkInertialFrameOrientations=[[0, 0, 0, 1]] * n, linkParentIndices=[0] * n,
+        linkJointTypes=[pb.JOINT_FIXED] * n, linkJointAxis=[[0, 0, 1]] * n,
+        physicsClientId=client)
 
 
 def _object_primitives(spec: ObjectSpec, world_T_object: np.ndarray,

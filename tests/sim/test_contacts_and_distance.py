@@ -5,7 +5,6 @@ import pybullet as pb
 import pytest
 from scipy.optimize import minimize
 
-
 pytestmark = pytest.mark.sim
 
 
