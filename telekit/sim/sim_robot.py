@@ -1,7 +1,9 @@
 """SimRobot: the Robot interface on a PyBullet scene, plus simulation-only services.
 
 Simulation-only services (not part of the Robot interface): ``step`` (advance simulated time),
-``contacts`` (robot links touching scene objects: the evaluations' failure criterion),
+``contacts`` (robot links touching scene objects: the evaluations' failure criterion) and
+``drain_log`` (every object touched and every grasp event since the last call, checked at each
+physics step), the jaw grasp model (``held_object``),
 ``ground_truth_distance_grid`` (analytic signed distance of the scene on a voxel grid) and
 ``catalog`` (object descriptions and affordance points for simulated stand-ins).
 """
@@ -25,6 +27,7 @@ from telekit.geometry.transforms import (
 from telekit.robot.interface import ARM_JOINTS, CAMERA_NAMES, GRIPPER_JOINT, CameraFrame, JointState
 from telekit.robot.model import RobotModel, load_robot_model
 from telekit.sim.catalog import BACKGROUND_ID, ROBOT_OBJECT_ID, SceneObjectInfo
+from telekit.sim.grasp import GraspConfig, GraspEvent, JawGrasp
 from telekit.sim.render import render_camera
 from telekit.sim.scene import SceneSpec, load_scene
 from telekit.sim.world import SceneBody, build_scene
@@ -43,6 +46,7 @@ class SimConfig:
     jitter_seed: int | None = None  # per-trial scene jitter; None = nominal scene
     depth_noise_m: float = 0.0  # std of additive depth noise (seeded by noise_seed)
     noise_seed: int = 0
+    grasp: GraspConfig = GraspConfig()
 
 
 @dataclass(frozen=True)
@@ -96,6 +100,13 @@ class SimRobot:
         self._object_by_body = {b.body_id: b for b in self._bodies}
         self.catalog = _Catalog(self)
         self._grid_cache: dict[tuple, DistanceGrid] = {}
+        self._gripper_command = 0.0
+        self._grasp = JawGrasp(self.client, self.robot_id, self._link_index["arm_link_wr1"],
+                               self._link_index["arm_link_fngr"],
+                               {b.body_id: b.info.name for b in self._bodies
+                                if b.info.role == "target"}, self.config.grasp)
+        self._touched: set[str] = set()
+        self._events: list[GraspEvent] = []
         self.reset_arm(np.array([spec.ready_pose_rad.get(n, 0.0) for n in ARM_JOINTS]))
 
     # ----------------------------------------------------------------- Robot interface
@@ -131,6 +142,7 @@ class SimRobot:
 
     def command_gripper(self, open_fraction: float) -> None:
         fraction = float(np.clip(open_fraction, 0.0, 1.0))
+        self._gripper_command = fraction
         pb.setJointMotorControl2(self.robot_id, self._finger_index, pb.POSITION_CONTROL,
                                  targetPosition=fraction * FINGER_OPEN_RAD,
                                  force=self.kinematics.joint(GRIPPER_JOINT).effort_limit,
@@ -156,7 +168,24 @@ class SimRobot:
         steps = max(1, int(round(dt_s / self.config.physics_dt_s)))
         for _ in range(steps):
             pb.stepSimulation(physicsClientId=self.client)
-        self._time_s += steps * self.config.physics_dt_s
+            self._time_s += self.config.physics_dt_s
+            self._touched |= {c.object_name for c in self.contacts()}
+            finger = pb.getJointState(self.robot_id, self._finger_index,
+                                      physicsClientId=self.client)[0]
+            event = self._grasp.update(self._gripper_command, finger, self._time_s)
+            if event is not None:
+                self._events.append(event)
+
+    @property
+    def held_object(self) -> str | None:
+        """Name of the object held between the jaws, if any."""
+        return self._grasp.held_object
+
+    def drain_log(self) -> tuple[set[str], list[GraspEvent]]:
+        """Objects touched by the arm and grasp events since the previous call."""
+        touched, events = self._touched, self._events
+        self._touched, self._events = set(), []
+        return touched, events
 
     def reset_arm(self, position_rad: np.ndarray, gripper_open_fraction: float = 0.0) -> None:
         """Teleport the arm (no dynamics) and hold it there."""

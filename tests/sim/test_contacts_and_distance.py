@@ -3,26 +3,17 @@
 import numpy as np
 import pybullet as pb
 import pytest
-from scipy.optimize import minimize
+
+from telekit.robot.ik import solve_tool_ik
 
 pytestmark = pytest.mark.sim
-
-
-def ik_position(robot, target_body_m, seed_rad):
-    """Joint angles that put the tool at ``target_body_m`` (numeric IK on the numpy tree)."""
-    lower, upper = robot.model.joint_lower_rad, robot.model.joint_upper_rad
-
-    def error(q):
-        return np.sum((robot.model.body_T_link(q)["tool"][:3, 3] - target_body_m) ** 2)
-
-    return minimize(error, seed_rad, bounds=list(zip(lower, upper, strict=True))).x
 
 
 def test_driving_the_arm_into_a_cone_is_a_contact(valve_robot):
     cone = np.array(valve_robot.scene.object("cone_left").position_m)
     inside_world = cone + [0.0, 0.0, 0.35]  # on the cone's axis, 35 cm up
     inside_body = inside_world - valve_robot.world_T_body()[:3, 3]
-    q = ik_position(valve_robot, inside_body, valve_robot.joint_state().position_rad)
+    q = solve_tool_ik(valve_robot.model, inside_body, valve_robot.joint_state().position_rad)
     assert np.linalg.norm(valve_robot.model.body_T_link(q)["tool"][:3, 3] - inside_body) < 0.01
     assert valve_robot.contacts() == []
     touched = set()

@@ -1,0 +1,121 @@
+"""The simulator's grasp model: a fixed attachment that fires only when an object is really
+held between the closed jaws.
+
+PyBullet friction grasps of thin rims and compound tools slip unpredictably, so a grasp is
+modelled as a rigid constraint between the gripper and the object, created when (i) the claw is
+commanded closed, (ii) the moving finger touches the object and (iii) the fixed jaw touches it
+too (the object is between the jaws). Closing fully without that is a grasp on nothing. Opening
+the claw releases the object.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as pb
+
+from telekit.geometry.transforms import invert_transform, matrix_to_quat_xyzw, pose_to_transform
+
+__all__ = ["GraspConfig", "GraspEvent", "JawGrasp"]
+
+
+@dataclass(frozen=True)
+class GraspConfig:
+    """Thresholds of the attachment model.
+
+    Attributes:
+        closing_below_fraction: a commanded open fraction below this counts as "close".
+        release_above_fraction: a commanded open fraction above this releases the object.
+        contact_distance_m: how near the finger and jaw must be to the object's surface.
+        closed_finger_rad: finger angle beyond which the claw is fully closed (on nothing).
+        hold_force_n: the most force the attachment transmits (Spot's claw: ~130 N).
+    """
+
+    closing_below_fraction: float = 0.3
+    release_above_fraction: float = 0.4
+    contact_distance_m: float = 0.004
+    closed_finger_rad: float = -0.06
+    hold_force_n: float = 130.0
+
+
+@dataclass(frozen=True)
+class GraspEvent:
+    """``kind`` is "grasped", "released" or "closed_on_nothing"."""
+
+    kind: str
+    stamp_s: float
+    object_name: str | None = None
+
+
+class JawGrasp:
+    """Tracks the claw and creates/removes the attachment constraint."""
+
+    def __init__(self, client: int, robot_id: int, jaw_link: int, finger_link: int,
+                 bodies: dict[int, str], config: GraspConfig | None = None) -> None:
+        self.config = config or GraspConfig()
+        self._client = client
+        self._robot = robot_id
+        self._jaw = jaw_link
+        self._finger = finger_link
+        self._bodies = bodies  # pybullet body id → object name (graspable objects)
+        self._constraint: int | None = None
+        self._closed_reported = False
+        self.held_object: str | None = None
+
+    def update(self, commanded_fraction: float, finger_rad: float, stamp_s: float
+               ) -> GraspEvent | None:
+        """Call after every physics step; returns an event when the grasp state changes."""
+        if self.held_object is not None:
+            if commanded_fraction > self.config.release_above_fraction:
+                pb.removeConstraint(self._constraint, physicsClientId=self._client)
+                released, self.held_object, self._constraint = self.held_object, None, None
+                return GraspEvent("released", stamp_s, released)
+            return None
+        if commanded_fraction >= self.config.closing_below_fraction:
+            self._closed_reported = False
+            return None
+        for body, name in self._bodies.items():
+            held_link = self._between_jaws(body)
+            if held_link is not None:
+                self._attach(body, held_link)
+                self.held_object = name
+                return GraspEvent("grasped", stamp_s, name)
+        if finger_rad > self.config.closed_finger_rad and not self._closed_reported:
+            self._closed_reported = True
+            return GraspEvent("closed_on_nothing", stamp_s)
+        return None
+
+    def _between_jaws(self, body: int) -> int | None:
+        """The object's link touched by both the finger and the fixed jaw, else None."""
+        near = self.config.contact_distance_m
+        finger = {c[4] for c in pb.getClosestPoints(self._robot, body, near, self._finger,
+                                                    physicsClientId=self._client)}
+        if not finger:
+            return None
+        jaw = {c[4] for c in pb.getClosestPoints(self._robot, body, near, self._jaw,
+                                                 physicsClientId=self._client)}
+        both = finger & jaw
+        return min(both) if both else None
+
+    def _link_pose(self, body: int, link: int) -> np.ndarray:
+        if link == -1:
+            position, orientation = pb.getBasePositionAndOrientation(
+                body, physicsClientId=self._client)
+        else:
+            state = pb.getLinkState(body, link, computeForwardKinematics=True,
+                                    physicsClientId=self._client)
+            position, orientation = state[0], state[1]  # inertial (centre of mass) frame
+        return pose_to_transform(position, orientation)
+
+    def _attach(self, body: int, link: int) -> None:
+        world_T_jaw = self._link_pose(self._robot, self._jaw)
+        world_T_object = self._link_pose(body, link)
+        jaw_T_object = invert_transform(world_T_jaw) @ world_T_object
+        self._constraint = pb.createConstraint(
+            self._robot, self._jaw, body, link, pb.JOINT_FIXED, [0, 0, 0],
+            parentFramePosition=jaw_T_object[:3, 3].tolist(), childFramePosition=[0, 0, 0],
+            parentFrameOrientation=matrix_to_quat_xyzw(jaw_T_object[:3, :3]).tolist(),
+            childFrameOrientation=[0, 0, 0, 1], physicsClientId=self._client)
+        pb.changeConstraint(self._constraint, maxForce=self.config.hold_force_n,
+                            physicsClientId=self._client)
