@@ -16,6 +16,7 @@ import numpy as np
 import pybullet as pb
 
 from telekit.geometry.transforms import invert_transform, matrix_to_quat_xyzw, pose_to_transform
+from telekit.sim.world import SceneBody
 
 __all__ = ["GraspConfig", "GraspEvent", "JawGrasp"]
 
@@ -52,16 +53,19 @@ class JawGrasp:
     """Tracks the claw and creates/removes the attachment constraint."""
 
     def __init__(self, client: int, robot_id: int, jaw_link: int, finger_link: int,
-                 bodies: dict[int, str], config: GraspConfig | None = None) -> None:
+                 bodies: dict[int, SceneBody], config: GraspConfig | None = None) -> None:
         self.config = config or GraspConfig()
         self._client = client
         self._robot = robot_id
         self._jaw = jaw_link
         self._finger = finger_link
-        self._bodies = bodies  # pybullet body id → object name (graspable objects)
+        self._bodies = bodies  # pybullet body id → graspable scene object
         self._constraint: int | None = None
-        self._closed_reported = False
+        # a claw that starts closed has made no grasp attempt until it has been opened
+        self._closed_reported = True
         self.held_object: str | None = None
+        #: finger angle at the moment of the grasp; the claw holds it instead of squeezing on
+        self.held_finger_rad: float | None = None
 
     def update(self, commanded_fraction: float, finger_rad: float, stamp_s: float
                ) -> GraspEvent | None:
@@ -70,24 +74,26 @@ class JawGrasp:
             if commanded_fraction > self.config.release_above_fraction:
                 pb.removeConstraint(self._constraint, physicsClientId=self._client)
                 released, self.held_object, self._constraint = self.held_object, None, None
+                self.held_finger_rad = None
                 return GraspEvent("released", stamp_s, released)
             return None
         if commanded_fraction >= self.config.closing_below_fraction:
             self._closed_reported = False
             return None
-        for body, name in self._bodies.items():
-            held_link = self._between_jaws(body)
+        for body, scene_body in self._bodies.items():
+            held_link = self._between_jaws(body, scene_body.graspable_link)
             if held_link is not None:
                 self._attach(body, held_link)
-                self.held_object = name
-                return GraspEvent("grasped", stamp_s, name)
+                self.held_object = scene_body.info.name
+                self.held_finger_rad = finger_rad
+                return GraspEvent("grasped", stamp_s, self.held_object)
         if finger_rad > self.config.closed_finger_rad and not self._closed_reported:
             self._closed_reported = True
             return GraspEvent("closed_on_nothing", stamp_s)
         return None
 
-    def _between_jaws(self, body: int) -> int | None:
-        """The object's link touched by both the finger and the fixed jaw, else None."""
+    def _between_jaws(self, body: int, graspable_link: int | None) -> int | None:
+        """The object's (graspable) link touched by both the finger and the fixed jaw."""
         near = self.config.contact_distance_m
         finger = {c[4] for c in pb.getClosestPoints(self._robot, body, near, self._finger,
                                                     physicsClientId=self._client)}
@@ -96,6 +102,8 @@ class JawGrasp:
         jaw = {c[4] for c in pb.getClosestPoints(self._robot, body, near, self._jaw,
                                                  physicsClientId=self._client)}
         both = finger & jaw
+        if graspable_link is not None:
+            both &= {graspable_link}
         return min(both) if both else None
 
     def _link_pose(self, body: int, link: int) -> np.ndarray:

@@ -28,6 +28,7 @@ from telekit.robot.interface import ARM_JOINTS, CAMERA_NAMES, GRIPPER_JOINT, Cam
 from telekit.robot.model import RobotModel, load_robot_model
 from telekit.sim.catalog import BACKGROUND_ID, ROBOT_OBJECT_ID, SceneObjectInfo
 from telekit.sim.grasp import GraspConfig, GraspEvent, JawGrasp
+from telekit.sim.grasp_service import GraspResult, GraspServiceConfig, simulated_grasp_at_pixel
 from telekit.sim.render import render_camera
 from telekit.sim.scene import SceneSpec, load_scene
 from telekit.sim.world import SceneBody, build_scene
@@ -47,6 +48,7 @@ class SimConfig:
     depth_noise_m: float = 0.0  # std of additive depth noise (seeded by noise_seed)
     noise_seed: int = 0
     grasp: GraspConfig = GraspConfig()
+    grasp_service: GraspServiceConfig = GraspServiceConfig()
 
 
 @dataclass(frozen=True)
@@ -103,8 +105,8 @@ class SimRobot:
         self._gripper_command = 0.0
         self._grasp = JawGrasp(self.client, self.robot_id, self._link_index["arm_link_wr1"],
                                self._link_index["arm_link_fngr"],
-                               {b.body_id: b.info.name for b in self._bodies
-                                if b.info.role == "target"}, self.config.grasp)
+                               {b.body_id: b for b in self._bodies if b.info.role == "target"},
+                               self.config.grasp)
         self._touched: set[str] = set()
         self._events: list[GraspEvent] = []
         self.reset_arm(np.array([spec.ready_pose_rad.get(n, 0.0) for n in ARM_JOINTS]))
@@ -143,8 +145,15 @@ class SimRobot:
     def command_gripper(self, open_fraction: float) -> None:
         fraction = float(np.clip(open_fraction, 0.0, 1.0))
         self._gripper_command = fraction
+        target = fraction * FINGER_OPEN_RAD
+        holding = self._grasp.held_finger_rad is not None
+        if holding and fraction <= self.config.grasp.release_above_fraction:
+            target = self._grasp.held_finger_rad  # hold the object, do not squeeze into it
+        self._apply_finger(target)
+
+    def _apply_finger(self, target: float) -> None:
         pb.setJointMotorControl2(self.robot_id, self._finger_index, pb.POSITION_CONTROL,
-                                 targetPosition=fraction * FINGER_OPEN_RAD,
+                                 targetPosition=target,
                                  force=self.kinematics.joint(GRIPPER_JOINT).effort_limit,
                                  maxVelocity=4.0, physicsClientId=self.client)
 
@@ -175,6 +184,15 @@ class SimRobot:
             event = self._grasp.update(self._gripper_command, finger, self._time_s)
             if event is not None:
                 self._events.append(event)
+                if event.kind == "grasped":
+                    self._apply_finger(finger)
+
+    def grasp_at_pixel(self, frame: CameraFrame, pixel_uv: tuple[float, float],
+                       roll_rad: float = 0.0) -> GraspResult:
+        """The autonomous grasp primitive (stand-in for Spot's grasp service; blocks while
+        simulated time advances). Its depth error is drawn from the seeded noise stream."""
+        return simulated_grasp_at_pixel(self, frame, pixel_uv, self._rng,
+                                        self.config.grasp_service, roll_rad)
 
     @property
     def held_object(self) -> str | None:
@@ -206,13 +224,21 @@ class SimRobot:
         return pose_to_transform(state[4], state[5])
 
     def contacts(self, ignore_objects: tuple[str, ...] = ()) -> list[Contact]:
-        """Contacts of arm links with scene objects, except those named in ``ignore_objects``."""
+        """Contacts of arm links with scene objects, except those named in ``ignore_objects``.
+
+        For an object whose graspable part is one link (the valve's ``wheel``), touching its
+        other links is reported as ``"<object>.<link>"`` (e.g. ``"wheel_valve.valve_body"``):
+        that is structure, not the target.
+        """
         found = []
         for point in pb.getContactPoints(bodyA=self.robot_id, physicsClientId=self.client):
             other = self._object_by_body.get(point[2])
-            if other is None or other.info.name in ignore_objects or point[3] == -1:
+            if other is None or point[3] == -1:
                 continue
-            found.append(Contact(robot_link=self._link_name[point[3]], object_name=other.info.name,
+            name = other.part_name(point[4])
+            if name in ignore_objects:
+                continue
+            found.append(Contact(robot_link=self._link_name[point[3]], object_name=name,
                                  position_world_m=tuple(point[5]), distance_m=float(point[8])))
         return found
 

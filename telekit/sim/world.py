@@ -39,6 +39,21 @@ class SceneBody:
     body_id: int
     link_index: dict[str, int]  # link name → pybullet link index (−1 = base)
 
+    @property
+    def graspable_link(self) -> int | None:
+        """pybullet index of the graspable link, or None when the whole object is graspable."""
+        link = self.spec.affordance_link
+        return None if link is None else self.link_index[link]
+
+    def part_name(self, link_index: int) -> str:
+        """Contact name of a link: the object's name, or ``object.link`` for a non-graspable
+        link of an object whose graspable part is a single link."""
+        graspable = self.graspable_link
+        if graspable is None or link_index == graspable:
+            return self.info.name
+        link = next(name for name, index in self.link_index.items() if index == link_index)
+        return f"{self.info.name}.{link}"
+
     def world_T_link(self, client: int, link: str | None = None) -> np.ndarray:
         index = -1 if link is None else self.link_index[link]
         if index == -1:
