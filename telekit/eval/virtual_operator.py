@@ -1,0 +1,267 @@
+"""A virtual operator: a model of a person teleoperating through the camera interface.
+
+It decides where the robot's hand should go from what a person can see (the robot, the
+target, the gripper's state), moves its own right wrist there with human-like minimum-jerk
+reaches, and shows the gestures of the protocol (one finger → shared control, Open Palm →
+open, Closed Fist → close, two fingers then Closed Fist → autonomous grasp). Its wrist and hand
+drive the synthetic landmark source of ``telekit.operator.synthetic``, so the whole camera
+pipeline (deprojection, body frame, filter, scale, gestures) runs on it.
+
+The imperfections that make camera teleoperation hard are explicit parameters: a per-trial
+misperception of the target (mostly along the viewing depth, the robot's x axis), reaction
+delay, tremor, overshoot on fast reaches, and a dead zone below which the person stops
+correcting. The parameters are set once (docs/eval.md) and never tuned on ablation outcomes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["VirtualOperatorConfig", "OperatorView", "OperatorPose", "VirtualOperator"]
+
+
+@dataclass(frozen=True)
+class VirtualOperatorConfig:
+    """How the modelled person moves and perceives. Distances are robot-space metres.
+
+    Attributes:
+        peak_speed_m_s: peak hand speed of a deliberate reach (robot space).
+        approach_speed_m_s: peak speed of the final approach to the grasp point.
+        reaction_delay_s: time between seeing an error and starting to correct it.
+        depth_error_std_m: per-trial misperception of the target along the robot's x axis
+            (the viewing depth of a person behind the robot and of the gripper camera).
+        lateral_error_std_m: per-trial misperception across the viewing direction.
+        tremor_m: amplitude of physiological tremor (8–11 Hz) of the hand.
+        overshoot_fraction: overshoot of a reach, as a fraction of its length per m/s of peak
+            speed; corrected after the reaction delay.
+        correction_gain: fraction of a seen error removed by one corrective movement.
+        dead_zone_m: seen errors below this are accepted.
+        max_corrections: corrective movements before the person closes the claw anyway.
+        gesture_hold_s: how long a command gesture is shown.
+        pregrasp_m: stand-off before the final approach.
+        turn_deg: how far the person turns the valve before releasing it.
+    """
+
+    peak_speed_m_s: float = 0.35
+    approach_speed_m_s: float = 0.12
+    reaction_delay_s: float = 0.25
+    depth_error_std_m: float = 0.03
+    lateral_error_std_m: float = 0.008
+    tremor_m: float = 0.002
+    overshoot_fraction: float = 0.08
+    correction_gain: float = 0.7
+    dead_zone_m: float = 0.012
+    max_corrections: int = 3
+    gesture_hold_s: float = 0.6
+    pregrasp_m: float = 0.12
+    turn_deg: float = 105.0
+
+
+@dataclass(frozen=True)
+class OperatorView:
+    """What the person sees at one instant (robot body frame, metres).
+
+    Attributes:
+        now_s: time.
+        tool_body_m: where the robot's claw is.
+        holding: whether the claw visibly holds the target.
+        target_body_m: the true graspable point of the target (the person perceives it with
+            the per-trial error of the config).
+        target_centre_body_m: the target's reference point (the wheel's centre).
+        place_body_m: the centre of the drop zone's top (pick task), else None.
+    """
+
+    now_s: float
+    tool_body_m: np.ndarray
+    holding: bool
+    target_body_m: np.ndarray
+    target_centre_body_m: np.ndarray
+    place_body_m: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class OperatorPose:
+    """The person's commanded hand: robot-space hand position, gesture and hand roll."""
+
+    hand_body_m: np.ndarray
+    gesture: str
+    roll_rad: float
+    phase: str
+
+
+@dataclass
+class _Segment:
+    start_s: float
+    duration_s: float
+    start: np.ndarray
+    end: np.ndarray
+
+    def at(self, t: float) -> np.ndarray:
+        tau = np.clip((t - self.start_s) / max(self.duration_s, 1e-6), 0.0, 1.0)
+        s = 10 * tau**3 - 15 * tau**4 + 6 * tau**5  # minimum jerk
+        return self.start + s * (self.end - self.start)
+
+    def done(self, t: float) -> bool:
+        return t >= self.start_s + self.duration_s
+
+
+@dataclass
+class _State:
+    phase: str = "start"
+    phase_start_s: float = 0.0
+    segment: _Segment | None = None
+    corrections: int = 0
+    grasp_hand_m: np.ndarray | None = None
+    roll_rad: float = 0.0
+    extra: dict = field(default_factory=dict)
+
+
+class VirtualOperator:
+    """Plays one task ("valve" or "pick") in "shared" or "autonomous" style."""
+
+    def __init__(self, task: str, style: str, config: VirtualOperatorConfig, seed: int) -> None:
+        if task not in ("valve", "pick"):
+            raise ValueError(f"unknown task {task!r}")
+        if style not in ("shared", "autonomous"):
+            raise ValueError(f"unknown style {style!r}")
+        self.task, self.style, self.config = task, style, config
+        rng = np.random.default_rng(seed)
+        self.perception_error_m = np.array([
+            rng.normal(0.0, config.depth_error_std_m),
+            rng.normal(0.0, config.lateral_error_std_m),
+            rng.normal(0.0, config.lateral_error_std_m)])
+        self._tremor_phase = rng.uniform(0, 2 * np.pi, size=(3, 3))
+        self._tremor_hz = np.array([8.0, 9.5, 11.0])
+        self._state = _State()
+        self._hand: np.ndarray | None = None
+        self.grasp_roll_rad = np.pi / 2 if task == "pick" else 0.0
+
+    # --------------------------------------------------------------------------- helpers
+    def _tremor(self, t: float) -> np.ndarray:
+        waves = np.sin(2 * np.pi * self._tremor_hz[None, :] * t + self._tremor_phase)
+        return self.config.tremor_m / np.sqrt(3) * waves.sum(axis=1)
+
+    def _reach(self, now: float, goal: np.ndarray, speed: float, overshoot: bool = True) -> None:
+        start = self._hand.copy()
+        distance = float(np.linalg.norm(goal - start))
+        duration = max(0.3, 1.875 * distance / speed)
+        end = goal.copy()
+        if overshoot and distance > 0.05:
+            direction = (goal - start) / distance
+            end = goal + direction * distance * self.config.overshoot_fraction * speed
+        self._state.segment = _Segment(now, duration, start, end)
+
+    def _enter(self, phase: str, now: float) -> None:
+        self._state.phase, self._state.phase_start_s = phase, now
+
+    def _elapsed(self, now: float) -> float:
+        return now - self._state.phase_start_s
+
+    def _perceived_target(self, view: OperatorView) -> np.ndarray:
+        return view.target_body_m + self.perception_error_m
+
+    def _approach_direction(self) -> np.ndarray:
+        return np.array([1.0, 0.0, 0.0])  # both targets are approached moving forward
+
+    # ------------------------------------------------------------------------- main step
+    def update(self, view: OperatorView) -> OperatorPose:
+        """Advance the person's behaviour to ``view.now_s``; returns the commanded hand."""
+        now, st, cfg = view.now_s, self._state, self.config
+        if self._hand is None:
+            self._hand = view.tool_body_m.copy()
+            self._enter("mode", now)
+        segment_done = st.segment is None or st.segment.done(now)
+        if st.segment is not None:
+            self._hand = st.segment.at(now)
+        gesture = "none"
+        phase = st.phase
+        target = self._perceived_target(view)
+        pregrasp = target - self._approach_direction() * cfg.pregrasp_m
+
+        if phase == "mode":
+            gesture = "two" if self.style == "autonomous" else "one"
+            if self._elapsed(now) >= cfg.gesture_hold_s:
+                self._enter("execute" if self.style == "autonomous" else "open", now)
+        elif phase == "execute":
+            gesture = "closed_fist"
+            if self._elapsed(now) >= cfg.gesture_hold_s:
+                self._enter("wait_autonomous", now)
+        elif phase == "wait_autonomous":
+            # watch the robot do it, keeping the hand over the claw for the hand-back
+            self._hand = self._hand + 0.1 * (view.tool_body_m - self._hand)
+            st.segment = None
+            if view.holding and self._elapsed(now) > 0.5:
+                self._enter("resume", now)
+        elif phase == "resume":
+            gesture = "one"
+            self._hand = self._hand + 0.2 * (view.tool_body_m - self._hand)
+            st.segment = None
+            if self._elapsed(now) >= cfg.gesture_hold_s:
+                st.grasp_hand_m = self._hand.copy()
+                self._enter("turn" if self.task == "valve" else "lift", now)
+        elif phase == "open":
+            gesture = "open_palm"
+            if self._elapsed(now) >= cfg.gesture_hold_s:
+                self._reach(now, pregrasp, cfg.peak_speed_m_s)
+                self._enter("reach", now)
+        elif phase == "reach":
+            if segment_done and self._elapsed(now) > cfg.reaction_delay_s:
+                self._reach(now, pregrasp, cfg.approach_speed_m_s, overshoot=False)
+                self._enter("settle", now)
+        elif phase == "settle":
+            if segment_done:
+                self._reach(now, target, cfg.approach_speed_m_s, overshoot=False)
+                self._enter("approach", now)
+        elif phase == "approach":
+            if segment_done and self._elapsed(now) > cfg.reaction_delay_s:
+                seen_error = target - view.tool_body_m
+                if np.linalg.norm(seen_error) > cfg.dead_zone_m and \
+                        st.corrections < cfg.max_corrections:
+                    st.corrections += 1
+                    self._reach(now, self._hand + cfg.correction_gain * seen_error,
+                                cfg.approach_speed_m_s, overshoot=False)
+                    self._enter("approach", now)
+                else:
+                    self._enter("close", now)
+        elif phase == "close":
+            gesture = "closed_fist"
+            if self._elapsed(now) >= cfg.gesture_hold_s + 0.4:
+                st.grasp_hand_m = self._hand.copy()
+                self._enter("turn" if self.task == "valve" else "lift", now)
+        elif phase == "turn":
+            angle = np.deg2rad(cfg.turn_deg) * min(1.0, self._elapsed(now) / 4.0)
+            centre = view.target_centre_body_m + self.perception_error_m
+            rotation = np.array([[1, 0, 0], [0, np.cos(angle), -np.sin(angle)],
+                                 [0, np.sin(angle), np.cos(angle)]])
+            self._hand = centre + rotation @ (st.grasp_hand_m - centre)
+            st.segment = None
+            st.roll_rad = -angle
+            if self._elapsed(now) >= 4.5:
+                self._enter("release", now)
+        elif phase == "lift":
+            if st.segment is None or self._elapsed(now) < 0.05:
+                self._reach(now, st.grasp_hand_m + [0.0, 0.0, 0.2], cfg.peak_speed_m_s / 2, False)
+            if segment_done and self._elapsed(now) > 0.5:
+                goal = view.place_body_m + [0.0, 0.0, 0.30]
+                self._reach(now, goal, cfg.peak_speed_m_s / 2, overshoot=False)
+                self._enter("carry", now)
+        elif phase == "carry":
+            if segment_done:
+                self._reach(now, view.place_body_m + [0.0, 0.0, 0.12], cfg.approach_speed_m_s,
+                            overshoot=False)
+                self._enter("lower", now)
+        elif phase == "lower":
+            if segment_done and self._elapsed(now) > 0.3:
+                self._enter("release", now)
+        elif phase == "release":
+            gesture = "open_palm"
+            if self._elapsed(now) >= cfg.gesture_hold_s:
+                self._reach(now, self._hand + [-0.10, 0.0, 0.10], cfg.approach_speed_m_s, False)
+                self._enter("retreat", now)
+        elif phase == "retreat":
+            gesture = "none"
+        roll = self.grasp_roll_rad + st.roll_rad
+        return OperatorPose(hand_body_m=self._hand + self._tremor(now), gesture=gesture,
+                            roll_rad=roll, phase=st.phase)
