@@ -1,0 +1,521 @@
+"""SpotRobot: the Robot interface on a Boston Dynamics Spot with arm (bosdyn-client).
+
+The teleoperation loop cannot tell it from :class:`telekit.sim.sim_robot.SimRobot`: it reads
+``joint_state``/``world_T_body``/``capture`` and sends ``command_joint_positions``/
+``command_gripper``. Spot-specific extras: ``command_joint_plan`` (several knots of a joint
+plan at once), ``grasp_at_pixel`` (the robot's autonomous grasp), ``prepare`` (power on and
+stand) and ``close`` (freeze, stow if safe, release the lease).
+
+All network traffic goes through a :class:`SpotTransport`: :class:`BosdynTransport`
+(``telekit.robot.spot_bosdyn``) on a robot, :class:`SyntheticSpotTransport`
+(``telekit.robot.spot_synthetic``) offline. This module imports without bosdyn-client; the
+proto conversions are loaded when a SpotRobot is built.
+
+Safety: before any motion SpotRobot consults its :class:`SafetyMonitor` (operator, map, loop
+timing — fed by the loop) and its own lease, E-Stop and motor-power status; when motion is not
+allowed it freezes the arm once and records why (``safety.reason``).
+"""
+
+from __future__ import annotations
+
+import importlib
+import logging
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, fields
+from typing import Any, Protocol
+
+import numpy as np
+
+from telekit.errors import UserError
+from telekit.robot.interface import ARM_JOINTS, CAMERA_NAMES, CameraFrame, JointState
+from telekit.robot.model import RobotModel, load_robot_model
+from telekit.robot.safety import SafetyConfig, SafetyMonitor, SafetyStatus
+from telekit.robot.spot_errors import SpotCommandError, SpotDataError
+
+__all__ = [
+    "SpotConfig",
+    "SpotTransport",
+    "SpotRobot",
+    "GraspResult",
+    "CAMERA_SOURCES",
+    "WORLD_FRAMES",
+    "connect_spot",
+    "deny_repositioning",
+]
+
+_LOG = logging.getLogger(__name__)
+
+#: telekit camera → (Spot visual source, depth source registered to that visual image).
+CAMERA_SOURCES = {
+    "hand": ("hand_color_image", "hand_depth_in_hand_color_frame"),
+    "frontleft": ("frontleft_fisheye_image", "frontleft_depth_in_visual_frame"),
+    "frontright": ("frontright_fisheye_image", "frontright_depth_in_visual_frame"),
+}
+#: Spot frames usable as telekit's fixed ``world``.
+WORLD_FRAMES = ("vision", "odom")
+#: Spot's name of the frame telekit calls ``tool`` (the palm point 0.1955 m ahead of wr1).
+SPOT_HAND_FRAME = "hand"
+
+
+@dataclass(frozen=True)
+class SpotConfig:
+    """Connection, command and shutdown settings of the Spot backend.
+
+    Attributes:
+        hostname: robot address (``--hostname``, else $SPOT_HOSTNAME or $BOSDYN_HOSTNAME).
+        port: the robot's secure gRPC port (443 on Spot).
+        world_frame: Spot frame used as telekit's world: ``vision`` or ``odom``.
+        dry_run: connect, sync, take the lease and stream, but never send a motion command.
+        take_lease: take the body lease from another holder (e.g. the tablet) instead of
+            failing when it is held.
+        connect_timeout_s: deadline of the first RPCs (reachability, login).
+        time_sync_timeout_s: deadline to establish time sync.
+        power_timeout_s: deadline for motor power on/off.
+        stand_timeout_s: deadline for the stand command.
+        trajectory_points: knots per ArmJointMoveCommand (a few points ahead).
+        trajectory_dt_s: spacing of the knots; the horizon trajectory_points × trajectory_dt_s
+            (0.2 s) is how long a stalled client can keep the arm moving.
+        max_joint_velocity_rad_s: trajectory velocity cap; None = the robot's safe default.
+        max_joint_acceleration_rad_s2: trajectory acceleration cap; None = robot default.
+        jpeg_quality_percent: JPEG quality requested for the visual images.
+        state_max_age_s: a robot state this recent is reused instead of fetched again.
+        grasp_timeout_s: give up an autonomous grasp after this long.
+        grasp_poll_s: feedback polling period of an autonomous grasp.
+        stow_on_exit: stow the arm on close when that is safe (lease held, no E-Stop).
+        stow_timeout_s: how long close waits for the stow to finish.
+        power_off_on_exit: sit down and power off on close if prepare powered on.
+        frames_kept: captured image sets kept per camera for ``grasp_at_pixel``.
+    """
+
+    hostname: str = ""
+    port: int = 443
+    world_frame: str = "vision"
+    dry_run: bool = False
+    take_lease: bool = False
+    connect_timeout_s: float = 5.0
+    time_sync_timeout_s: float = 5.0
+    power_timeout_s: float = 20.0
+    stand_timeout_s: float = 10.0
+    trajectory_points: int = 4
+    trajectory_dt_s: float = 0.05
+    max_joint_velocity_rad_s: float | None = None
+    max_joint_acceleration_rad_s2: float | None = None
+    jpeg_quality_percent: int = 75
+    state_max_age_s: float = 0.01
+    grasp_timeout_s: float = 20.0
+    grasp_poll_s: float = 0.25
+    stow_on_exit: bool = True
+    stow_timeout_s: float = 5.0
+    power_off_on_exit: bool = True
+    frames_kept: int = 8
+
+    def __post_init__(self) -> None:
+        if self.world_frame not in WORLD_FRAMES:
+            raise UserError(f"spot: world_frame {self.world_frame!r} is not one of "
+                            f"{', '.join(WORLD_FRAMES)}")
+        if self.trajectory_points < 1 or self.trajectory_dt_s <= 0:
+            raise UserError("spot: trajectory_points must be ≥ 1 and trajectory_dt_s > 0")
+
+    @classmethod
+    def from_dict(cls, data: dict) -> SpotConfig:
+        names = {f.name for f in fields(cls)}
+        for key in data:
+            if key not in names:
+                raise UserError(f"spot: unknown key {key!r}; valid: {', '.join(sorted(names))}")
+        return cls(**data)
+
+
+class SpotTransport(Protocol):
+    """The robot services SpotRobot uses; requests and responses are bosdyn protos.
+
+    Times are local (client) seconds; ``local_time_s`` converts a robot timestamp with the
+    time-sync estimate. Command methods raise :class:`SpotCommandError` when refused.
+    """
+
+    def now_s(self) -> float: ...
+
+    def sleep_s(self, dt_s: float) -> None: ...
+
+    def describe(self) -> dict[str, str]:
+        """Robot identity, time sync, lease and E-Stop facts to show the user."""
+        ...
+
+    def robot_state(self) -> Any: ...
+
+    def images(self, requests: list) -> list: ...
+
+    def local_time_s(self, robot_timestamp: Any) -> float: ...
+
+    def command(self, command: Any) -> int: ...
+
+    def wait_arm(self, command_id: int, timeout_s: float) -> bool:
+        """Block until an arm command reached its goal (True) or the timeout passed."""
+        ...
+
+    def manipulation(self, request: Any) -> int: ...
+
+    def manipulation_feedback(self, request: Any) -> Any: ...
+
+    def lease_problem(self) -> str:
+        """"" while the lease is held and kept alive, else what went wrong."""
+        ...
+
+    def estop_endpoints(self) -> list[str]:
+        """Names of the E-Stop endpoints registered with the robot."""
+        ...
+
+    def power_on(self, timeout_s: float) -> None: ...
+
+    def stand(self, timeout_s: float) -> None: ...
+
+    def power_off(self, timeout_s: float) -> None: ...
+
+    def close(self) -> None:
+        """Stop keep-alive and time sync and return the lease."""
+        ...
+
+
+@dataclass(frozen=True)
+class GraspResult:
+    """Outcome of :meth:`SpotRobot.grasp_at_pixel`."""
+
+    success: bool
+    state: str  # last feedback state, e.g. GRASP_SUCCEEDED, or NOT_SENT
+    reason: str  # human-readable explanation
+    walked: bool = False  # whether the base was allowed to reposition
+
+
+def deny_repositioning(question: str) -> bool:
+    """Default confirm callback: never let the base move."""
+    return False
+
+
+def _load_protos():
+    return importlib.import_module("telekit.robot.spot_protos")
+
+
+class SpotRobot:
+    """A Spot arm behind the :class:`telekit.robot.interface.Robot` interface."""
+
+    def __init__(self, transport: SpotTransport, config: SpotConfig | None = None,
+                 model: RobotModel | None = None, safety: SafetyMonitor | None = None,
+                 confirm: Callable[[str], bool] = deny_repositioning) -> None:
+        self._p = _load_protos()
+        self.transport = transport
+        self.config = config or SpotConfig()
+        self.model = model or load_robot_model()
+        self.kinematics = self.model.tree
+        self.safety = safety or SafetyMonitor()
+        self.confirm = confirm
+        self._state = None
+        self._state_s = -np.inf
+        self._prepared = False
+        self._powered_by_us = False
+        self._frozen = False
+        self._closed = False
+        self._last_gripper: float | None = None
+        self._responses: dict[str, deque] = {c: deque(maxlen=self.config.frames_kept)
+                                             for c in CAMERA_NAMES}
+
+    # ----------------------------------------------------------------- Robot interface
+    def now_s(self) -> float:
+        return self.transport.now_s()
+
+    def world_T_body(self) -> np.ndarray:
+        snapshot = self._robot_state().kinematic_state.transforms_snapshot
+        return self._p.snapshot_a_T_b(snapshot, self.config.world_frame, "body")
+
+    def joint_state(self) -> JointState:
+        state = self._robot_state()
+        position, velocity, fraction = self._p.arm_joint_state(state)
+        stamp = self.transport.local_time_s(state.kinematic_state.acquisition_timestamp)
+        return JointState(stamp_s=stamp, position_rad=position, velocity_rad_s=velocity,
+                          gripper_open_fraction=fraction)
+
+    def command_joint_positions(self, position_rad: np.ndarray,
+                                velocity_rad_s: np.ndarray | None = None) -> None:
+        """Short trajectory through the target: knots every ``trajectory_dt_s``.
+
+        Knot k (k = 1 … n) sits at t_k = k·Δt with q_k = q + v·(k − 1)·Δt (clipped to the
+        joint limits) and velocity v, the last knot with velocity 0: the arm passes the target
+        after Δt and comes to rest by n·Δt unless a newer command replaces this one.
+        """
+        target = self._clip(position_rad)
+        n, dt = self.config.trajectory_points, self.config.trajectory_dt_s
+        velocity = (np.zeros(6) if velocity_rad_s is None
+                    else np.asarray(velocity_rad_s, dtype=float).reshape(6))
+        offsets = np.arange(n)[:, None] * dt
+        plan = np.stack([self._clip(target + velocity * o) for o in offsets])
+        velocities = np.repeat(velocity[None], n, axis=0)
+        velocities[-1] = 0.0
+        self._send_trajectory(plan, dt * np.arange(1, n + 1), velocities)
+
+    def command_joint_plan(self, plan_rad: np.ndarray, dt_s: float,
+                           velocity_rad_s: np.ndarray | None = None) -> None:
+        """Send the first ``trajectory_points`` knots of a (K, 6) joint plan spaced ``dt_s``.
+
+        Knot k is reached at (k + 1)·dt_s; the last one sent ends at rest (velocity 0).
+        """
+        plan = np.asarray(plan_rad, dtype=float).reshape(-1, 6)[: self.config.trajectory_points]
+        plan = np.stack([self._clip(q) for q in plan])
+        velocities = None
+        if velocity_rad_s is not None:
+            velocities = np.array(velocity_rad_s, dtype=float).reshape(-1, 6)[: len(plan)]
+            velocities[-1] = 0.0
+        self._send_trajectory(plan, dt_s * np.arange(1, len(plan) + 1), velocities)
+
+    def command_gripper(self, open_fraction: float) -> None:
+        fraction = float(np.clip(open_fraction, 0.0, 1.0))
+        if self._last_gripper is not None and abs(fraction - self._last_gripper) < 0.01:
+            return
+        if self._motion_allowed():
+            self._send(self._p.gripper_command(fraction))
+            self._last_gripper = fraction
+
+    def capture(self, camera: str) -> CameraFrame:
+        """Visual + registered depth image of ``camera``; pose from the image's own snapshot."""
+        if camera not in CAMERA_SOURCES:
+            raise UserError(f"unknown camera {camera!r}; valid: {', '.join(CAMERA_NAMES)}")
+        colour_source, depth_source = CAMERA_SOURCES[camera]
+        requests = self._p.image_requests(colour_source, depth_source,
+                                          self.config.jpeg_quality_percent)
+        responses = {r.source.name: r for r in self.transport.images(requests)}
+        missing = [s for s in (colour_source, depth_source) if s not in responses]
+        if missing:
+            raise SpotDataError(f"camera {camera!r}: robot sent no image for {missing}")
+        colour, depth = responses[colour_source], responses[depth_source]
+        rgb = self._p.decode_rgb(colour)
+        depth_m = self._p.decode_depth_m(depth)
+        if depth_m.shape != rgb.shape[:2]:
+            raise SpotDataError(f"camera {camera!r}: depth {depth_m.shape} is not registered "
+                                f"to the visual image {rgb.shape[:2]}")
+        world_T_camera = self._p.snapshot_a_T_b(colour.shot.transforms_snapshot,
+                                                self.config.world_frame,
+                                                colour.shot.frame_name_image_sensor)
+        stamp = self.transport.local_time_s(colour.shot.acquisition_time)
+        self._responses[camera].append((stamp, colour))
+        return CameraFrame(camera=camera, stamp_s=stamp, rgb=rgb, depth_m=depth_m,
+                           segmentation=None, intrinsics=self._p.intrinsics_from_response(colour),
+                           world_T_camera=world_T_camera)
+
+    # ------------------------------------------------------------------ Spot extras
+    def world_T_link(self, link: str) -> np.ndarray:
+        """World pose of a URDF link from the measured joints (the project's kinematic tree)."""
+        body_T = self.model.body_T_link(self.joint_state().position_rad)
+        if link not in body_T:
+            raise UserError(f"unknown link {link!r}; valid: {', '.join(sorted(body_T))}")
+        return self.world_T_body() @ body_T[link]
+
+    def hand_model_error_m(self) -> float:
+        """Distance between the robot's ``hand`` frame and the URDF's ``tool`` link (FK check)."""
+        state = self._robot_state()
+        snapshot = state.kinematic_state.transforms_snapshot
+        measured = self._p.snapshot_a_T_b(snapshot, "body", SPOT_HAND_FRAME)
+        position, _, _ = self._p.arm_joint_state(state)
+        predicted = self.model.body_T_link(position)[self.model.tool_link]
+        return float(np.linalg.norm(measured[:3, 3] - predicted[:3, 3]))
+
+    def motion_status(self) -> SafetyStatus:
+        """Whether a motion command may be sent now (and why not)."""
+        if self.config.dry_run:
+            return SafetyStatus(ok=False, reason="dry run: no motion commands are sent")
+        if self._closed:
+            return SafetyStatus(ok=False, reason="robot connection closed")
+        lease = self.transport.lease_problem()
+        if lease:
+            self.safety.trip(f"lease lost: {lease}")
+        estop = self._p.estop_problem(self._robot_state())
+        if estop:
+            self.safety.trip(estop)
+        status = self.safety.check(self.now_s())
+        if not status.ok:
+            return status
+        if not self._prepared:
+            return SafetyStatus(ok=False, reason="robot not prepared (prepare() powers on and "
+                                                 "stands it)")
+        if not self._p.motors_on(self._robot_state()):
+            return SafetyStatus(ok=False, reason="motors are not powered")
+        return status
+
+    def prepare(self) -> None:
+        """Refuse without an E-Stop endpoint; power on and stand (nothing in dry run)."""
+        self.world_T_body()  # the world frame exists in the robot's frame tree
+        if self.config.dry_run:
+            return
+        if not self.transport.estop_endpoints():
+            raise UserError("no E-Stop endpoint is registered with the robot: start one (the "
+                            "tablet or the SDK's estop example) before moving the robot")
+        estop = self._p.estop_problem(self._robot_state(fresh=True))
+        if estop:
+            raise UserError(f"{estop}: release it before moving the robot")
+        try:
+            if not self._p.motors_on(self._robot_state(fresh=True)):
+                self.transport.power_on(self.config.power_timeout_s)
+                self._powered_by_us = True
+            self.transport.stand(self.config.stand_timeout_s)
+        except SpotCommandError as exc:
+            raise UserError(f"cannot prepare the robot: {exc}") from None
+        self._prepared = True
+
+    def freeze(self, reason: str) -> None:
+        """Hold the arm where it is and record why (sent once per stop)."""
+        if not self._frozen:
+            _LOG.warning("arm frozen: %s", reason)
+            self._frozen = True
+            if self._can_send():
+                self._send(self._p.freeze_command())
+
+    def grasp_at_pixel(self, camera_frame: CameraFrame,
+                       pixel_uv: tuple[float, float]) -> GraspResult:
+        """Autonomous grasp (ManipulationApi PickObjectInImage) at a pixel of a captured frame.
+
+        First with the base still; if the robot finds no grasp from here, ``confirm`` is asked
+        whether the base may walk towards the object (default: deny). Feedback is polled until a
+        terminal state, the timeout, or a safety stop (which freezes the arm).
+        """
+        response = self._response_for(camera_frame)
+        status = self.motion_status()
+        if not status.ok:
+            return GraspResult(success=False, state="NOT_SENT", reason=status.reason)
+        result = self._run_grasp(response, pixel_uv, walk=False)
+        if result.success or result.state not in self._repositioning_states():
+            return result
+        question = (f"No grasp reachable from here ({result.state}). Let the base walk towards "
+                    f"the object at pixel ({pixel_uv[0]:.0f}, {pixel_uv[1]:.0f})?")
+        if not self.confirm(question):
+            return GraspResult(success=False, state=result.state,
+                               reason=f"{result.reason}; base repositioning denied")
+        return self._run_grasp(response, pixel_uv, walk=True)
+
+    def close(self, interrupted: bool = False) -> None:
+        """Freeze, stow if safe, sit and power off if we powered on, release the lease."""
+        if self._closed:
+            return
+        try:
+            if interrupted:
+                self.safety.trip("interrupted (Ctrl-C)")
+            if self._can_send():
+                self.freeze("interrupted (Ctrl-C)" if interrupted else "closing")
+                if self.config.stow_on_exit and self._stow_is_safe():
+                    command_id = self._send(self._p.stow_command())
+                    if command_id is not None:
+                        self.transport.wait_arm(command_id, self.config.stow_timeout_s)
+                if self.config.power_off_on_exit and self._powered_by_us:
+                    self.transport.power_off(self.config.power_timeout_s)
+        finally:
+            self._closed = True
+            self.transport.close()
+
+    def __enter__(self) -> SpotRobot:
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        self.close(interrupted=exc_type is KeyboardInterrupt)
+
+    # -------------------------------------------------------------------- helpers
+    def _robot_state(self, fresh: bool = False):
+        now = self.transport.now_s()
+        if fresh or self._state is None or now - self._state_s > self.config.state_max_age_s:
+            self._state = self.transport.robot_state()
+            self._state_s = now
+        return self._state
+
+    def _clip(self, position_rad: np.ndarray) -> np.ndarray:
+        q = np.asarray(position_rad, dtype=float).reshape(len(ARM_JOINTS))
+        if not np.all(np.isfinite(q)):
+            raise ValueError(f"joint command must be finite, got {q}")
+        return np.clip(q, self.model.joint_lower_rad, self.model.joint_upper_rad)
+
+    def _motion_allowed(self) -> bool:
+        status = self.motion_status()
+        if not status.ok:
+            self.freeze(status.reason)
+            return False
+        self._frozen = False
+        return True
+
+    def _send_trajectory(self, plan: np.ndarray, times_s: np.ndarray,
+                         velocities: np.ndarray | None) -> None:
+        command = self._p.arm_trajectory_command(
+            plan, times_s, reference_time_s=self.now_s(), velocity_rad_s=velocities,
+            max_velocity_rad_s=self.config.max_joint_velocity_rad_s,
+            max_acceleration_rad_s2=self.config.max_joint_acceleration_rad_s2)
+        if self._motion_allowed():
+            self._send(command)
+
+    def _send(self, command) -> int | None:
+        try:
+            return self.transport.command(command)
+        except SpotCommandError as exc:
+            self.safety.trip(f"command refused: {exc}")
+            self._frozen = True
+            _LOG.warning("arm stopped: command refused: %s", exc)
+            return None
+
+    def _can_send(self) -> bool:
+        """Whether any command (freeze, stow) can reach the robot at all."""
+        return (self._prepared and not self.config.dry_run and not self._closed
+                and not self.transport.lease_problem())
+
+    def _stow_is_safe(self) -> bool:
+        state = self._robot_state(fresh=True)
+        return self._prepared and self._p.motors_on(state) and not self._p.estop_problem(state)
+
+    def _response_for(self, frame: CameraFrame):
+        for stamp, response in self._responses.get(frame.camera, ()):
+            if stamp == frame.stamp_s:
+                return response
+        raise ValueError(f"{frame.camera} frame at {frame.stamp_s:.3f} s was not captured by this "
+                         f"SpotRobot (or is older than the last {self.config.frames_kept})")
+
+    def _repositioning_states(self) -> set[str]:
+        return {self._p.grasp_state_name(s) for s in self._p.GRASP_NEEDS_REPOSITIONING}
+
+    def _run_grasp(self, response, pixel_uv: tuple[float, float], walk: bool) -> GraspResult:
+        request = self._p.pick_object_request(response, pixel_uv, walk=walk)
+        try:
+            command_id = self.transport.manipulation(request)
+        except SpotCommandError as exc:
+            return GraspResult(success=False, state="NOT_SENT", reason=f"refused: {exc}",
+                               walked=walk)
+        deadline = self.now_s() + self.config.grasp_timeout_s
+        state = "UNKNOWN"
+        while self.now_s() < deadline:
+            status = self.motion_status()
+            if not status.ok:
+                self.freeze(status.reason)
+                return GraspResult(success=False, state=state,
+                                   reason=f"aborted: {status.reason}", walked=walk)
+            feedback = self.transport.manipulation_feedback(
+                self._p.grasp_feedback_request(command_id))
+            state = self._p.grasp_state_name(feedback.current_state)
+            if feedback.current_state in self._p.GRASP_TERMINAL_STATES:
+                success = self._p.GRASP_TERMINAL_STATES[feedback.current_state]
+                return GraspResult(success=success, state=state,
+                                   reason="grasped" if success else f"grasp ended in {state}",
+                                   walked=walk)
+            self.transport.sleep_s(self.config.grasp_poll_s)
+        self.freeze("grasp timed out")
+        return GraspResult(success=False, state=state, walked=walk,
+                           reason=f"no result within {self.config.grasp_timeout_s:.0f} s")
+
+
+def connect_spot(config: SpotConfig, safety: SafetyMonitor | None = None,
+                 confirm: Callable[[str], bool] = deny_repositioning) -> SpotRobot:
+    """Connect to a robot (time sync, lease with keep-alive, E-Stop status) → SpotRobot.
+
+    Use as a context manager so Ctrl-C freezes the arm and releases the lease::
+
+        with connect_spot(SpotConfig(hostname=host, dry_run=dry)) as robot:
+            robot.prepare()
+            ...  # the loop talks to ``robot`` as to any Robot
+    """
+    transport_module = importlib.import_module("telekit.robot.spot_bosdyn")
+    transport = transport_module.BosdynTransport.connect(config)
+    try:
+        return SpotRobot(transport, config, safety=safety or SafetyMonitor(SafetyConfig()),
+                         confirm=confirm)
+    except BaseException:
+        transport.close()
+        raise
