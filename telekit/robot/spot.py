@@ -356,6 +356,7 @@ class SpotRobot:
             self.transport.stand(self.config.stand_timeout_s)
         except SpotCommandError as exc:
             raise UserError(f"cannot prepare the robot: {exc}") from None
+        self._state = None  # power and stance changed
         self._prepared = True
 
     def freeze(self, reason: str) -> None:

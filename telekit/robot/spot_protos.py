@@ -105,7 +105,7 @@ def arm_joint_state(robot_state) -> tuple[np.ndarray, np.ndarray, float]:
     position = np.array([joints[n].position.value for n in SPOT_ARM_JOINTS])
     velocity = np.array([joints[n].velocity.value for n in SPOT_ARM_JOINTS])
     finger_rad = joints[SPOT_GRIPPER_JOINT].position.value
-    return position, velocity, float(np.clip(finger_rad / FINGER_OPEN_RAD, 0.0, 1.0))
+    return position, velocity, min(1.0, max(0.0, finger_rad / FINGER_OPEN_RAD))
 
 
 def estop_problem(robot_state) -> str:
