@@ -359,10 +359,10 @@ class SpotRobot:
         self._state = None  # power and stance changed
         self._prepared = True
 
-    def freeze(self, reason: str) -> None:
-        """Hold the arm where it is and record why (sent once per stop)."""
+    def freeze(self, reason: str, warn: bool = True) -> None:
+        """Hold the arm where it is and log why (sent once per stop)."""
         if not self._frozen:
-            _LOG.warning("arm frozen: %s", reason)
+            _LOG.log(logging.WARNING if warn else logging.INFO, "arm frozen: %s", reason)
             self._frozen = True
             if self._can_send():
                 self._send(self._p.freeze_command())
@@ -397,7 +397,8 @@ class SpotRobot:
             if interrupted:
                 self.safety.trip("interrupted (Ctrl-C)")
             if self._can_send():
-                self.freeze("interrupted (Ctrl-C)" if interrupted else "closing")
+                self.freeze("interrupted (Ctrl-C)" if interrupted else "closing",
+                            warn=interrupted)
                 if self.config.stow_on_exit and self._stow_is_safe():
                     command_id = self._send(self._p.stow_command())
                     if command_id is not None:

@@ -1,0 +1,89 @@
+"""``telekit spot ...``: the Spot backend on a real robot (or its offline synthetic stand-in)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import click
+import numpy as np
+from rich.console import Console
+from rich.table import Table
+
+from telekit.robot.interface import CAMERA_NAMES
+
+__all__ = ["COMMANDS"]
+
+
+@click.group(name="spot")
+def spot_group() -> None:
+    """Spot backend: connect to a robot, check its state and cameras."""
+
+
+@spot_group.command("check")
+@click.option("--hostname", default="", help="Robot address (default: $SPOT_HOSTNAME or "
+              "$BOSDYN_HOSTNAME). Login from $BOSDYN_CLIENT_USERNAME/$BOSDYN_CLIENT_PASSWORD.")
+@click.option("--port", default=443, show_default=True, type=click.IntRange(1, 65535),
+              help="Robot's secure gRPC port (TCP port number).")
+@click.option("--dry-run", is_flag=True, help="Connect, sync, take the lease and stream, but send "
+              "no motion command at all (no power on, no stand).")
+@click.option("--synthetic", is_flag=True, help="Use the offline synthetic robot instead of the "
+              "network (exercises the whole backend).")
+@click.option("--duration-s", default=3.0, show_default=True, type=click.FloatRange(min=0),
+              help="How long to stream, in seconds.")
+@click.option("--rate-hz", default=2.0, show_default=True, type=click.FloatRange(min=0.01),
+              help="Samples per second (Hz).")
+@click.option("--camera", "cameras", multiple=True, type=click.Choice(CAMERA_NAMES),
+              help="Camera to capture (repeatable; default: all).")
+@click.option("--world-frame", default="vision", show_default=True,
+              type=click.Choice(["vision", "odom"]), help="Spot frame used as world (no unit).")
+@click.option("--take-lease", is_flag=True, help="Take the body lease from another holder "
+              "(e.g. the tablet) instead of failing.")
+@click.option("--json", "as_json", is_flag=True, help="Print the report as JSON (SI units).")
+def check(hostname: str, port: int, dry_run: bool, synthetic: bool, duration_s: float,
+          rate_hz: float, cameras: tuple[str, ...], world_frame: str, take_lease: bool,
+          as_json: bool) -> None:
+    """Connect to Spot, check time sync, lease and E-Stop, then stream state and images."""
+    from telekit.robot.spot import SpotConfig
+    from telekit.robot.spot_check import check_spot
+
+    config = SpotConfig(hostname=hostname, port=port, world_frame=world_frame, dry_run=dry_run,
+                        take_lease=take_lease)
+    console = Console(soft_wrap=True)
+
+    def facts(found: dict[str, str]) -> None:
+        if as_json:
+            return
+        table = Table(title="spot check", show_header=False)
+        for key, value in found.items():
+            table.add_row(key, value)
+        table.add_row("mode", "dry run: no motion commands" if dry_run
+                      else "power on and stand (the arm is not moved)")
+        console.print(table)
+
+    def show(sample) -> None:
+        if as_json:
+            return
+        q_deg = " ".join(f"{np.degrees(q):.1f}" for q in sample.joint_position_rad)
+        x, y, z = sample.body_position_world_m
+        console.print(f"t={sample.t_s:.2f} s  joints [{q_deg}] deg  gripper "
+                      f"{sample.gripper_open_fraction:.2f}  body ({x:.2f}, {y:.2f}, {z:.2f}) m  "
+                      f"hand vs URDF {sample.hand_model_error_m * 1e3:.1f} mm")
+        for cam in sample.cameras:
+            console.print(f"  {cam.camera:<10} {cam.width}x{cam.height} fx {cam.fx:.1f} fy "
+                          f"{cam.fy:.1f}  depth valid {cam.valid_depth_fraction:.0%} median "
+                          f"{cam.median_depth_m:.2f} m  age {cam.age_s * 1e3:.0f} ms")
+
+    try:
+        report = check_spot(config, duration_s, rate_hz, cameras or CAMERA_NAMES,
+                            synthetic=synthetic, on_sample=show, on_facts=facts)
+    except KeyboardInterrupt:
+        console.print("interrupted: arm frozen, lease returned")
+        raise SystemExit(130) from None
+    if as_json:
+        click.echo(json.dumps(dataclasses.asdict(report), indent=2))
+    else:
+        console.print(f"{len(report.samples)} samples; connection closed, lease returned")
+
+
+COMMANDS = [("", spot_group)]
