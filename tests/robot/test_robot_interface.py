@@ -110,6 +110,8 @@ def test_depth_deprojects_onto_the_scene(backend, camera):
     frame = backend.robot.capture(camera)
     v, u = np.nonzero(backend.scene_pixels(frame))
     assert len(u) > 0.2 * frame.depth_m.size
+    step = max(1, len(u) // 20000)  # an even subsample keeps the ground-truth query fast
+    v, u = v[::step], u[::step]
     points_camera = deproject_pixels(frame.intrinsics, np.stack([u, v], axis=-1).astype(float),
                                      frame.depth_m[v, u])
     distance = backend.surface_distance_m(transform_points(frame.world_T_camera, points_camera))
