@@ -1,4 +1,4 @@
-"""SpotRobot driven through the synthetic transport: what it sends, when it refuses, how it stops."""
+"""SpotRobot on the synthetic transport: what it sends, when it refuses, how it stops."""
 
 from __future__ import annotations
 
