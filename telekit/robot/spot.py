@@ -432,7 +432,8 @@ class SpotRobot:
     def _motion_allowed(self) -> bool:
         status = self.motion_status()
         if not status.ok:
-            self.freeze(status.reason)
+            if not self.config.dry_run:
+                self.freeze(status.reason)
             return False
         self._frozen = False
         return True

@@ -14,7 +14,7 @@ import time
 
 from telekit.errors import UserError
 from telekit.robot.spot import SpotConfig
-from telekit.robot.spot_errors import SPOT_EXTRA_HINT, SpotCommandError
+from telekit.robot.spot_errors import SPOT_EXTRA_HINT, SpotCommandError, SpotDataError
 
 try:
     import bosdyn.client
@@ -150,10 +150,19 @@ class BosdynTransport:
         }
 
     def robot_state(self):
-        return self._state_client.get_robot_state(timeout=self.config.connect_timeout_s)
+        try:
+            return self._state_client.get_robot_state(timeout=self.config.connect_timeout_s)
+        except _ERRORS as exc:
+            raise SpotDataError(f"robot state request failed ({type(exc).__name__})") from None
 
     def images(self, requests: list) -> list:
-        return list(self._image_client.get_image(requests, timeout=self.config.connect_timeout_s))
+        try:
+            return list(self._image_client.get_image(requests,
+                                                     timeout=self.config.connect_timeout_s))
+        except _ERRORS as exc:
+            names = ", ".join(r.image_source_name for r in requests)
+            raise SpotDataError(f"image request for {names} failed ({type(exc).__name__}: "
+                                f"{exc})") from None
 
     def local_time_s(self, robot_timestamp) -> float:
         converter = self.robot.time_sync.get_robot_time_converter()
