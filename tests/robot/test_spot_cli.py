@@ -12,6 +12,7 @@ from click.testing import CliRunner
 from telekit.cli.main import cli
 
 pytest.importorskip("bosdyn.client")
+pytestmark = pytest.mark.filterwarnings("ignore:read_binary is deprecated:DeprecationWarning")
 
 
 def _closed_port() -> int:
@@ -71,3 +72,4 @@ def test_missing_extra_says_how_to_install_it():
     assert done.returncode == 1
     assert 'pip install "telekit[spot]"' in done.stderr
     assert "Traceback" not in done.stderr
+
