@@ -368,8 +368,8 @@ class SpotRobot:
                 self._send(self._p.freeze_command())
 
     def grasp_at_pixel(self, camera_frame: CameraFrame,
-                       pixel_uv: tuple[float, float]) -> GraspResult:
-        """Autonomous grasp (ManipulationApi PickObjectInImage) at a pixel of a captured frame.
+                       pixel: tuple[float, float]) -> GraspResult:
+        """Autonomous grasp (ManipulationApi PickObjectInImage) at pixel (u, v) of a frame.
 
         First with the base still; if the robot finds no grasp from here, ``confirm`` is asked
         whether the base may walk towards the object (default: deny). Feedback is polled until a
@@ -379,15 +379,15 @@ class SpotRobot:
         status = self.motion_status()
         if not status.ok:
             return GraspResult(success=False, state="NOT_SENT", reason=status.reason)
-        result = self._run_grasp(response, pixel_uv, walk=False)
+        result = self._run_grasp(response, pixel, walk=False)
         if result.success or result.state not in self._repositioning_states():
             return result
         question = (f"No grasp reachable from here ({result.state}). Let the base walk towards "
-                    f"the object at pixel ({pixel_uv[0]:.0f}, {pixel_uv[1]:.0f})?")
+                    f"the object at pixel ({pixel[0]:.0f}, {pixel[1]:.0f})?")
         if not self.confirm(question):
             return GraspResult(success=False, state=result.state,
                                reason=f"{result.reason}; base repositioning denied")
-        return self._run_grasp(response, pixel_uv, walk=True)
+        return self._run_grasp(response, pixel, walk=True)
 
     def close(self, interrupted: bool = False) -> None:
         """Freeze, stow if safe, sit and power off if we powered on, release the lease."""
@@ -405,6 +405,8 @@ class SpotRobot:
                         self.transport.wait_arm(command_id, self.config.stow_timeout_s)
                 if self.config.power_off_on_exit and self._powered_by_us:
                     self.transport.power_off(self.config.power_timeout_s)
+        except (SpotCommandError, SpotDataError) as exc:
+            _LOG.warning("shutdown incomplete: %s", exc)
         finally:
             self._closed = True
             self.transport.close()
