@@ -379,6 +379,7 @@ class SpotRobot:
         status = self.motion_status()
         if not status.ok:
             return GraspResult(success=False, state="NOT_SENT", reason=status.reason)
+        self._frozen = False  # the grasp moves the arm: a later stop must freeze it again
         result = self._run_grasp(response, pixel, walk=False)
         if result.success or result.state not in self._repositioning_states():
             return result
@@ -442,12 +443,11 @@ class SpotRobot:
 
     def _send_trajectory(self, plan: np.ndarray, times_s: np.ndarray,
                          velocities: np.ndarray | None) -> None:
-        command = self._p.arm_trajectory_command(
-            plan, times_s, reference_time_s=self.now_s(), velocity_rad_s=velocities,
-            max_velocity_rad_s=self.config.max_joint_velocity_rad_s,
-            max_acceleration_rad_s2=self.config.max_joint_acceleration_rad_s2)
-        if self._motion_allowed():
-            self._send(command)
+        if self._motion_allowed():  # first: the reference time is the moment of sending
+            self._send(self._p.arm_trajectory_command(
+                plan, times_s, reference_time_s=self.now_s(), velocity_rad_s=velocities,
+                max_velocity_rad_s=self.config.max_joint_velocity_rad_s,
+                max_acceleration_rad_s2=self.config.max_joint_acceleration_rad_s2))
 
     def _send(self, command) -> int | None:
         try:
@@ -477,6 +477,12 @@ class SpotRobot:
     def _repositioning_states(self) -> set[str]:
         return {self._p.grasp_state_name(s) for s in self._p.GRASP_NEEDS_REPOSITIONING}
 
+    def _stop_grasp(self, reason: str, walked: bool) -> None:
+        """Freeze the arm; a walking grasp also gets a full-body stop (the legs stop too)."""
+        if walked and self._can_send():
+            self._send(self._p.stop_command())
+        self.freeze(reason)
+
     def _run_grasp(self, response, pixel_uv: tuple[float, float], walk: bool) -> GraspResult:
         request = self._p.pick_object_request(response, pixel_uv, walk=walk)
         try:
@@ -489,7 +495,7 @@ class SpotRobot:
         while self.now_s() < deadline:
             status = self.motion_status()
             if not status.ok:
-                self.freeze(status.reason)
+                self._stop_grasp(status.reason, walk)
                 return GraspResult(success=False, state=state,
                                    reason=f"aborted: {status.reason}", walked=walk)
             feedback = self.transport.manipulation_feedback(
@@ -501,7 +507,7 @@ class SpotRobot:
                                    reason="grasped" if success else f"grasp ended in {state}",
                                    walked=walk)
             self.transport.sleep_s(self.config.grasp_poll_s)
-        self.freeze("grasp timed out")
+        self._stop_grasp("grasp timed out", walk)
         return GraspResult(success=False, state=state, walked=walk,
                            reason=f"no result within {self.config.grasp_timeout_s:.0f} s")
 

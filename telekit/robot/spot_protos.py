@@ -45,6 +45,7 @@ __all__ = [
     "arm_trajectory_command",
     "gripper_command",
     "freeze_command",
+    "stop_command",
     "stow_command",
     "image_requests",
     "decode_rgb",
@@ -151,6 +152,11 @@ def gripper_command(open_fraction: float):
 def freeze_command():
     """Hold the arm joints where they are (the mobility command is untouched)."""
     return RobotCommandBuilder.arm_joint_freeze_command()
+
+
+def stop_command():
+    """Full-body stop: the robot stops walking and moving in place, with minimal motion."""
+    return RobotCommandBuilder.stop_command()
 
 
 def stow_command():

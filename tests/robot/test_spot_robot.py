@@ -271,3 +271,15 @@ def test_config_from_dict_rejects_unknown_keys():
     assert SpotConfig.from_dict({"trajectory_points": 3}).trajectory_points == 3
     with pytest.raises(UserError, match="unknown key 'speed'"):
         SpotConfig.from_dict({"speed": 1})
+
+
+def test_a_walking_grasp_that_times_out_stops_the_legs_too():
+    robot, transport = _robot(SpotConfig(grasp_timeout_s=1.0),
+                              grasp_script={False: ["GRASP_PLANNING_NO_SOLUTION"],
+                                            True: ["WALKING_TO_OBJECT"]})
+    robot.confirm = lambda question: True
+    result = robot.grasp_at_pixel(robot.capture("hand"), (10, 20))
+    assert not result.success and result.walked and "no result within 1 s" in result.reason
+    commands = _sent(transport, "robot_command", robot_command_pb2.RobotCommand)
+    assert commands[-2].full_body_command.HasField("stop_request")
+    assert commands[-1].synchronized_command.arm_command.HasField("arm_joint_move_command")
