@@ -67,8 +67,8 @@ def accept_update(previous: BodyState, current: BodyState,
     dt = current.stamp_s - previous.stamp_s
     speed = step / dt if dt > 0 else (0.0 if step == 0.0 else np.inf)
     turn = rotation_angle_rad(previous.camera_R_body.T @ current.camera_R_body)
-    return (step <= config.max_step_m and speed <= config.max_speed_m_s
-            and turn <= np.deg2rad(config.max_turn_deg))
+    return bool(step <= config.max_step_m and speed <= config.max_speed_m_s
+                and turn <= np.deg2rad(config.max_turn_deg))
 
 
 class Smoother(Protocol):

@@ -5,8 +5,9 @@
     hand landmarks → gesture debounce (gripper events, mode) and roll φ (eq. roll)
 
 Status of a frame: ``ok`` (accepted update), ``held`` (rejected by eq. update, or the right
-wrist not visible: the last command is held), ``no_person`` (no pose, or shoulders not
-visible), ``no_depth`` (the shoulders or the wrist have no valid depth).
+wrist not visible or outside the image: the last command is held), ``no_person`` (no pose, or
+shoulders not visible), ``no_depth`` (the shoulders or the wrist lie in the image but have no
+valid depth around them). Whenever the status is not ``ok`` the last command is held.
 """
 
 from __future__ import annotations
@@ -101,6 +102,10 @@ def _round(values: np.ndarray, digits: int = 5) -> list[float]:
     return [round(float(v), digits) + 0.0 for v in values]  # + 0.0: no -0.0
 
 
+def _in_image(uv: np.ndarray, shape: tuple[int, ...]) -> bool:
+    return bool(0 <= uv[0] <= shape[1] - 1 and 0 <= uv[1] <= shape[0] - 1)
+
+
 def _wrap(angle: float) -> float:
     return float((angle + np.pi) % (2.0 * np.pi) - np.pi)
 
@@ -165,12 +170,16 @@ class OperatorTracker:
         if measured is None:
             shoulders_seen = all(visibility[i] >= cfg.shoulder_visibility_min
                                  for i in (POSE.R_SHOULDER, POSE.L_SHOULDER))
+            shoulders_seen = shoulders_seen and all(
+                _in_image(landmarks.pose_uv_px[i], frame.depth_m.shape)
+                for i in (POSE.R_SHOULDER, POSE.L_SHOULDER))
             shoulders_depth = np.isfinite(points[[POSE.R_SHOULDER, POSE.L_SHOULDER]]).all()
             return ("no_depth" if shoulders_seen and not shoulders_depth else "no_person",
                     None, None)
         held = self._held_frame()
         wrist = points[POSE.R_WRIST]
-        if visibility[POSE.R_WRIST] < cfg.wrist_visibility_min:
+        if visibility[POSE.R_WRIST] < cfg.wrist_visibility_min or \
+                not _in_image(landmarks.pose_uv_px[POSE.R_WRIST], frame.depth_m.shape):
             return "held", measured.vertical_source, held
         if not np.all(np.isfinite(wrist)):
             return "no_depth", measured.vertical_source, held
