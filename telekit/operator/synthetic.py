@@ -152,13 +152,13 @@ _THUMB_OUT = ((0.35, 0.9, -0.1),) * 3
 _THUMB_FOLDED = ((0.7, 0.5, -0.5), (0.5, -0.6, -0.6), (0.2, -0.8, -0.5))
 _EXTENDED = {"open_palm": (True, True, True, True, True), "closed_fist": (False,) * 5,
              "one": (False, True, False, False, False), "two": (False, True, True, False, False),
-             "none": (True, True, True, False, False)}
+             "none": (False, True, False, False, True)}
 
 
 def hand_landmarks_local(gesture: str, scale: float = 1.0) -> np.ndarray:
     """(21, 3) right-hand landmarks in hand coordinates (along the fingers, toward the thumb,
-    out of the back of the hand), wrist at 0, shaped as ``gesture`` ("none": index, middle and
-    thumb out with ring and pinky folded, a shape that is none of the four gestures)."""
+    out of the back of the hand), wrist at 0, shaped as ``gesture`` ("none": index and pinky
+    out, a shape that is none of the four gestures)."""
     if gesture not in _EXTENDED:
         raise ValueError(f"unknown gesture {gesture!r}; valid: {GESTURES}")
     extended = _EXTENDED[gesture]
