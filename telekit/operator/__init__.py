@@ -1,1 +1,1 @@
-"""Calibration-free operator tracking from RGB-D: landmarks, body frame, filter, commands, gestures."""
+"""Calibration-free operator tracking from RGB-D: body frame, filtering, commands, gestures."""

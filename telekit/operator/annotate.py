@@ -45,7 +45,7 @@ def annotate_frame(rgb: np.ndarray, intrinsics: PinholeIntrinsics, result: Track
         ends = origin + axis_length_m * result.body_frame.camera_R_body.T
         uv = project_points(intrinsics, np.vstack([origin, ends]))
         start = _point(uv[0])
-        for end, colour in zip(uv[1:], _AXIS_COLOURS_RGB):
+        for end, colour in zip(uv[1:], _AXIS_COLOURS_RGB, strict=True):
             if start and (stop := _point(end)):
                 cv2.arrowedLine(image, start, stop, colour, 2, cv2.LINE_AA, tipLength=0.15)
     target = "-" if result.p_target_body_m is None else \

@@ -10,6 +10,9 @@ The paper writes ŷ = x̂ × ẑ, which is the same line with the opposite sign 
 to the robot's body axes is in :mod:`telekit.operator.command`.
 """
 
+# Frozen config dataclasses are immutable, so their instances are safe defaults.
+# ruff: noqa: B008
+
 from __future__ import annotations
 
 from dataclasses import dataclass

@@ -11,6 +11,9 @@ the hand moves it up, and moving the right hand to the operator's right moves it
 robot's right, whatever the camera's pose (the frame is rebuilt from the body every frame).
 """
 
+# Frozen config dataclasses are immutable, so their instances are safe defaults.
+# ruff: noqa: B008
+
 from __future__ import annotations
 
 from collections import deque
@@ -117,7 +120,8 @@ def target_position(wrist_camera_m: np.ndarray, origin_camera_m: np.ndarray,
 
 
 def palm_normal(p0: np.ndarray, p5: np.ndarray, p17: np.ndarray) -> np.ndarray | None:
-    """Eq. (roll): n = (p17 − p0) × (p5 − p17) / ‖·‖ (back of the right hand); None if degenerate."""
+    """Eq. (roll): n = (p17 − p0) × (p5 − p17) / ‖·‖, the back of the right hand (None if
+    degenerate)."""
     n = np.cross(np.asarray(p17) - p0, np.asarray(p5) - p17)
     norm = float(np.linalg.norm(n))
     return n / norm if norm > 1e-9 and np.isfinite(norm) else None

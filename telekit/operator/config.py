@@ -39,7 +39,8 @@ __all__ = [
 class LandmarkerConfig:
     """MediaPipe Pose + Hands in video mode (tracking between frames)."""
 
-    #: Pose model: 0 lite, 1 full (ships in the mediapipe 0.10.14 wheel), 2 heavy (downloads: refused).
+    #: Pose model: 0 lite, 1 full (both ship in the mediapipe 0.10.14 wheel); 2 (heavy) would
+    #: be downloaded and is refused.
     model_complexity: int = 1
     #: Hands model: 0 lite, 1 full.
     hand_model_complexity: int = 1

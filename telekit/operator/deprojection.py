@@ -1,5 +1,8 @@
 """Eq. (deprojection): 2D landmarks + aligned depth → 3D points in the camera's optical frame."""
 
+# Frozen config dataclasses are immutable, so their instances are safe defaults.
+# ruff: noqa: B008
+
 from __future__ import annotations
 
 import numpy as np

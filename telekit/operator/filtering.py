@@ -4,6 +4,9 @@ The filtered landmark state P is the body frame {B} and the right wrist, in the 
 ``[o_B, p_wr, x̂, ẑ]`` (12 numbers; ŷ is rebuilt from x̂ and ẑ after smoothing).
 """
 
+# Frozen config dataclasses are immutable, so their instances are safe defaults.
+# ruff: noqa: B008
+
 from __future__ import annotations
 
 from dataclasses import dataclass

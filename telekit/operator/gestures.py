@@ -12,6 +12,9 @@ pointing at the camera) and on the 2D pixels otherwise.
     none         anything else, or no hand
 """
 
+# Frozen config dataclasses are immutable, so their instances are safe defaults.
+# ruff: noqa: B008
+
 from __future__ import annotations
 
 from dataclasses import dataclass

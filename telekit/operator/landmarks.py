@@ -6,6 +6,9 @@ output. The operator's right hand is the detected hand whose wrist lies nearest 
 wrist (MediaPipe's handedness label assumes a mirrored selfie image, so it is not used).
 """
 
+# Frozen config dataclasses are immutable, so their instances are safe defaults.
+# ruff: noqa: B008
+
 from __future__ import annotations
 
 import time

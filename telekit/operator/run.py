@@ -1,5 +1,8 @@
 """``telekit track``: a source through the tracker, optionally recording and annotating."""
 
+# Frozen config dataclasses are immutable, so their instances are safe defaults.
+# ruff: noqa: B008
+
 from __future__ import annotations
 
 from collections.abc import Iterator

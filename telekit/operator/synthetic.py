@@ -28,11 +28,10 @@ import numpy as np
 
 from telekit.geometry.camera import PinholeIntrinsics, project_points
 from telekit.geometry.transforms import invert_transform, make_transform, transform_points
-from telekit.operator.command import ROBOT_R_OPERATOR, RobotArmGeometry
+from telekit.operator.command import RobotArmGeometry
 from telekit.operator.frames import OperatorFrame
 from telekit.operator.gestures import GESTURES
-from telekit.operator.landmarks import HAND, HAND_CONNECTIONS, POSE, POSE_CONNECTIONS, \
-    Landmarks2D
+from telekit.operator.landmarks import HAND, HAND_CONNECTIONS, POSE, POSE_CONNECTIONS, Landmarks2D
 
 __all__ = [
     "HumanDimensions",
@@ -165,11 +164,11 @@ def hand_landmarks_local(gesture: str, scale: float = 1.0) -> np.ndarray:
     points = np.zeros((HAND.COUNT, 3))
     joint = _THUMB_CMC.copy()
     points[HAND.THUMB[0]] = joint
-    for i, (length, step) in enumerate(zip(_THUMB_LENGTHS,
-                                           _THUMB_OUT if extended[0] else _THUMB_FOLDED)):
+    thumb_steps = _THUMB_OUT if extended[0] else _THUMB_FOLDED
+    for i, (length, step) in enumerate(zip(_THUMB_LENGTHS, thumb_steps, strict=True)):
         joint = joint + length * np.asarray(step) / np.linalg.norm(step)
         points[HAND.THUMB[i + 1]] = joint
-    for out, (finger, (mcp, lengths)) in zip(extended[1:], _FINGER_MODEL.items()):
+    for out, (finger, (mcp, lengths)) in zip(extended[1:], _FINGER_MODEL.items(), strict=True):
         joint = np.asarray(mcp, dtype=float)
         points[finger[0]] = joint
         angle = 0.0

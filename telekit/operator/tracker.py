@@ -10,6 +10,9 @@ shoulders not visible), ``no_depth`` (the shoulders or the wrist lie in the imag
 valid depth around them). Whenever the status is not ``ok`` the last command is held.
 """
 
+# Frozen config dataclasses are immutable, so their instances are safe defaults.
+# ruff: noqa: B008
+
 from __future__ import annotations
 
 import time
