@@ -20,21 +20,25 @@ __all__ = ["COMMANDS"]
 @click.option("--json", "as_json", is_flag=True,
               help="One JSON object per frame on stdout (positions in metres, roll in rad).")
 @click.option("--record", "record_dir", type=click.Path(path_type=Path), default=None,
+              metavar="DIR",
               help="Write the input frames as a recording (TUM layout + camera.json) to DIR.")
 @click.option("--annotate", "annotate_dir", type=click.Path(path_type=Path), default=None,
+              metavar="DIR",
               help="Write each frame with skeleton, body-frame axes (0.2 m) and gesture to DIR.")
 @click.option("--config", "config_path", type=click.Path(path_type=Path), default=None,
+              metavar="YAML",
               help="YAML file of tracker settings (see docs/operator.md); units as named.")
 @click.option("--depth-constant", type=float, default=None, metavar="METRES",
               help="Debugging: use this constant depth (m) for every pixel, e.g. for an "
                    "RGB-only camera.")
 @click.option("--depth", "depth_source", type=click.Choice(["openni2"]), default=None,
               help="Depth backend of camera:INDEX (OpenNI2 RGB-D camera, depth in mm → m).")
-@click.option("--fov", "fov_deg", type=float, default=60.0, show_default=True,
+@click.option("--fov", "fov_deg", type=float, default=60.0, show_default=True, metavar="DEG",
               help="Horizontal field of view (degrees) of camera:INDEX without calibration.")
-@click.option("--max-frames", type=int, default=None,
+@click.option("--max-frames", type=int, default=None, metavar="N",
               help="Stop after this many frames (count).")
 @click.option("--duration", "duration_s", type=float, default=12.0, show_default=True,
+              metavar="SECONDS",
               help="Length of the synthetic demonstration (s).")
 def track_command(source, as_json, record_dir, annotate_dir, config_path, depth_constant,
                   depth_source, fov_deg, max_frames, duration_s):

@@ -75,6 +75,7 @@ def bench_track(frames: int = 60, warmup: int = 5, depth_m: float = 1.5) -> dict
         "image": "skimage.data.astronaut() scaled and padded to 640x480, flat depth",
         "threads": {"cpu_count": os.cpu_count(), "cv2": cv2.getNumThreads(),
                     "mediapipe": "its own graph threads (XNNPACK delegate)"},
+        "load_average_1min": round(os.getloadavg()[0], 2),
         "per_frame_ms": {name: _stats(values) for name, values in samples.items()},
         "fps_median": round(1000.0 / total["median"], 1),
         "fps_p95": round(1000.0 / total["p95"], 1),

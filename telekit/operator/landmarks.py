@@ -12,6 +12,7 @@ wrist (MediaPipe's handedness label assumes a mirrored selfie image, so it is no
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -118,6 +119,7 @@ class MediaPipeLandmarker:
         if config.model_complexity not in (0, 1):
             raise UserError(f"landmarks.model_complexity={config.model_complexity}: only 0 and 1 "
                             "ship inside the mediapipe wheel (2 would be downloaded)")
+        warnings.filterwarnings("ignore", message="SymbolDatabase.GetPrototype")
         try:
             import mediapipe as mp
         except ImportError:
