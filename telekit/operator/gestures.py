@@ -7,9 +7,14 @@ pointing at the camera) and on the 2D pixels otherwise.
 
     open_palm    index, middle, ring and pinky extended          → event "gripper_open"
     closed_fist  none of them extended, thumb folded             → event "gripper_close"
+                 (in autonomous mode: event "execute", start the autonomous grasp)
     one          only the index finger extended                  → mode "shared"
     two          index and middle extended, ring and pinky folded → mode "autonomous"
     none         anything else, or no hand
+
+The protocol is the paper's: two fingers enter autonomous mode, a closed fist then starts the
+execution, an open palm releases the gripper in either mode, one finger returns to shared control.
+Gripper events fire only when the gripper state changes; a confirmed gesture fires once.
 """
 
 # Frozen config dataclasses are immutable, so their instances are safe defaults.
@@ -74,8 +79,8 @@ class GestureState:
         gesture: the debounced gesture.
         mode: "shared" or "autonomous".
         gripper: "open" or "closed" (last commanded).
-        events: what changed on this frame: "gripper_open", "gripper_close",
-            "mode_shared", "mode_autonomous".
+        events: what happened on this frame: "gripper_open", "gripper_close", "execute"
+            (closed fist in autonomous mode), "mode_shared", "mode_autonomous".
         pending: a gesture seen on this frame but not yet confirmed by the debounce.
     """
 
@@ -118,6 +123,8 @@ class GestureInterpreter:
         if gesture == "open_palm" and self.gripper != "open":
             self.gripper = "open"
             return ["gripper_open"]
+        if gesture == "closed_fist" and self.mode == "autonomous":
+            return ["execute"]
         if gesture == "closed_fist" and self.gripper != "closed":
             self.gripper = "closed"
             return ["gripper_close"]

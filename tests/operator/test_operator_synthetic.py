@@ -186,8 +186,12 @@ def test_gesture_debounce():
     states = [interpreter.update(h) for h in [fist] * 3 + [palm] + [fist] * 4]
     assert [s.gesture for s in states] == ["none"] * 7 + ["closed_fist"]
     assert states[-1].events == ("gripper_close",) and states[-1].gripper == "closed"
-    one = [interpreter.update(hand_landmarks_local("two")) for _ in range(4)]
-    assert one[-1].events == ("mode_autonomous",) and one[-1].mode == "autonomous"
+    two = [interpreter.update(hand_landmarks_local("two")) for _ in range(4)]
+    assert two[-1].events == ("mode_autonomous",) and two[-1].mode == "autonomous"
+    execute = [interpreter.update(fist) for _ in range(4)]
+    assert execute[-1].events == ("execute",)
+    back = [interpreter.update(hand_landmarks_local("one")) for _ in range(4)]
+    assert back[-1].events == ("mode_shared",) and back[-1].mode == "shared"
 
 
 def test_elbow_ik_keeps_segment_lengths():
