@@ -69,9 +69,16 @@ def open_source(spec: str, options: SourceOptions = SourceOptions()) -> Iterator
         return frames
     if not options.depth_constant_m > 0:
         raise UserError(f"--depth-constant {options.depth_constant_m}: must be > 0 metres")
-    return (replace(f, depth_m=np.full(f.depth_m.shape if f.depth_m is not None else
-                                       f.rgb.shape[:2], options.depth_constant_m, np.float32))
-            for f in frames)
+    return _with_constant_depth(frames, options.depth_constant_m)
+
+
+def _with_constant_depth(frames: Iterator[OperatorFrame], depth_m: float
+                         ) -> Iterator[OperatorFrame]:
+    try:
+        for frame in frames:
+            yield replace(frame, depth_m=np.full(frame.rgb.shape[:2], depth_m, np.float32))
+    finally:
+        frames.close()
 
 
 @SOURCES.register("recording")

@@ -40,7 +40,7 @@ __all__ = [
     "SyntheticOperator",
     "solve_elbow",
     "hand_landmarks_local",
-    "DemoKeyframe",
+    "OperatorKeyframe",
     "demo_script",
     "drive",
 ]
@@ -251,6 +251,11 @@ class SyntheticOperator:
         self._pose.position_world_m = np.asarray(position_world_m, dtype=float)
         self._pose.yaw_rad = float(yaw_rad)
 
+    @property
+    def body_pose(self) -> tuple[tuple[float, float], float]:
+        """(floor position (x, y) in the world, yaw) of the operator."""
+        return tuple(float(v) for v in self._pose.position_world_m), self._pose.yaw_rad
+
     def set_right_wrist(self, wrist_from_shoulder_m: tuple[float, float, float]) -> None:
         """Right wrist target from the right shoulder, (forward, left, up) of the operator (m);
         the elbow follows by IK, targets out of reach are pulled onto the arm's reach."""
@@ -415,36 +420,56 @@ class SyntheticOperator:
 
 
 @dataclass(frozen=True)
-class DemoKeyframe:
-    """What the demo operator does at one time."""
+class OperatorKeyframe:
+    """What a scripted operator does at one time (arguments of the ``set_*`` methods).
+
+    ``gesture`` None hides the hand; ``body_position_world_m``/``body_yaw_rad`` None keep the
+    current body pose.
+    """
 
     wrist_from_shoulder_m: tuple[float, float, float]
-    gesture: str
-    roll_rad: float
-    hand_direction: tuple[float, float, float] | None
+    gesture: str | None = "open_palm"
+    roll_rad: float = 0.0
+    hand_direction: tuple[float, float, float] | None = None
+    body_position_world_m: tuple[float, float] | None = None
+    body_yaw_rad: float | None = None
 
 
-def demo_script(t: float) -> DemoKeyframe:
-    """A 12 s demonstration, repeating: one finger (shared mode), a closed fist that is moved in
-    a circle while turning (a valve turn), an open palm (release), two fingers (autonomous)."""
+def demo_script(t: float) -> OperatorKeyframe:
+    """A 12 s demonstration, repeating: one finger (shared mode), a closed fist moved in a circle
+    while turning (a valve turn), an open palm (release), two fingers (autonomous mode). The
+    wrist moves continuously (0.5 s blends between the rest pose and the circle)."""
     t = t % 12.0
     up = (0.0, 0.0, 1.0)
+    rest = np.array([0.25, -0.05, -0.05])
+
+    def circle(phase: float) -> np.ndarray:
+        return np.array([0.38 + 0.05 * np.sin(phase), -0.05 + 0.12 * np.cos(phase) - 0.12,
+                         -0.12 + 0.10 * np.sin(phase)])
+
+    def blend(a: np.ndarray, b: np.ndarray, elapsed: float) -> tuple[float, float, float]:
+        u = float(np.clip(elapsed / 0.5, 0.0, 1.0))
+        return tuple((1.0 - u) * a + u * b)
+
     if t < 2.0:
-        return DemoKeyframe((0.25, -0.05, -0.05), "one", 0.0, up)
+        return OperatorKeyframe(tuple(rest), "one", 0.0, up)
     if t < 7.0:
         phase = 2.0 * np.pi * (t - 2.0) / 5.0
-        wrist = (0.38 + 0.05 * np.sin(phase), -0.05 + 0.12 * np.cos(phase) - 0.12,
-                 -0.12 + 0.10 * np.sin(phase))
-        return DemoKeyframe(wrist, "closed_fist", 0.6 * np.sin(phase), None)
-    if t < 9.5:
-        return DemoKeyframe((0.25, -0.05, -0.05), "open_palm", 0.0, up)
-    return DemoKeyframe((0.25, -0.05, -0.05), "two", 0.0, up)
+        return OperatorKeyframe(blend(rest, circle(phase), t - 2.0), "closed_fist",
+                                0.6 * np.sin(phase), None)
+    wrist = blend(circle(0.0), rest, t - 7.0)
+    return OperatorKeyframe(wrist, "open_palm" if t < 9.5 else "two", 0.0, up)
 
 
-def drive(operator: SyntheticOperator, script: Callable[[float], DemoKeyframe], t: float
+def drive(operator: SyntheticOperator, script: Callable[[float], OperatorKeyframe], t: float
           ) -> OperatorFrame:
     """Apply ``script(t)`` to ``operator`` and render the frame at t."""
     key = script(t)
+    if key.body_position_world_m is not None or key.body_yaw_rad is not None:
+        pose = operator.body_pose
+        operator.set_body_pose(
+            pose[0] if key.body_position_world_m is None else key.body_position_world_m,
+            pose[1] if key.body_yaw_rad is None else key.body_yaw_rad)
     operator.set_right_wrist(key.wrist_from_shoulder_m)
     operator.set_hand(key.gesture, key.roll_rad, key.hand_direction)
     return operator.render(t)

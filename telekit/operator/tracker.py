@@ -179,7 +179,7 @@ class OperatorTracker:
             shoulders_depth = np.isfinite(points[[POSE.R_SHOULDER, POSE.L_SHOULDER]]).all()
             return ("no_depth" if shoulders_seen and not shoulders_depth else "no_person",
                     None, None)
-        held = self._held_frame()
+        held = self._held_frame(measured.vertical_source)
         wrist = points[POSE.R_WRIST]
         if visibility[POSE.R_WRIST] < cfg.wrist_visibility_min or \
                 not _in_image(landmarks.pose_uv_px[POSE.R_WRIST], frame.depth_m.shape):
@@ -198,11 +198,12 @@ class OperatorTracker:
                          measured.vertical_source)
         return ("ok" if accepted else "held"), measured.vertical_source, body
 
-    def _held_frame(self) -> BodyFrame | None:
+    def _held_frame(self, vertical_source: str) -> BodyFrame | None:
+        """The smoothed {B} behind the held command (None before the first update)."""
         smoothed = self.filter.smoothed
         if smoothed is None:
             return None
-        return BodyFrame(smoothed.origin_camera_m, smoothed.camera_R_body, "held")
+        return BodyFrame(smoothed.origin_camera_m, smoothed.camera_R_body, vertical_source)
 
     def _update_roll(self, frame: OperatorFrame, landmarks: Landmarks2D, gesture: GestureState,
                      body: BodyFrame | None) -> None:

@@ -10,6 +10,7 @@ from telekit.operator.config import OperatorConfig, SmootherConfig
 from telekit.operator.gestures import GESTURES, GestureInterpreter, classify_gesture
 from telekit.operator.synthetic import (
     OperatorCamera,
+    OperatorKeyframe,
     SyntheticOperator,
     demo_script,
     drive,
@@ -207,3 +208,23 @@ def test_noise_is_seeded():
     b = SyntheticOperator(depth_noise_std_m=0.01, pixel_noise_px=1.0, seed=3).render(0.0)
     np.testing.assert_array_equal(a.depth_m, b.depth_m)
     np.testing.assert_array_equal(a.landmarks.pose_uv_px, b.landmarks.pose_uv_px)
+
+
+def test_operator_walking_and_turning_keeps_the_command():
+    """No calibration: the frame follows the body, so walking and turning with a fixed arm pose
+    leaves p_target unchanged."""
+    operator = _operator()
+    tracker = OperatorTracker()
+
+    def script(t):
+        return OperatorKeyframe((0.30, -0.10, -0.20), "open_palm",
+                                body_position_world_m=(2.5 - 0.1 * t, 0.15 * t),
+                                body_yaw_rad=np.deg2rad(-8.0 * t))
+
+    targets = []
+    for i in range(int(3 * FPS)):
+        result = tracker.step(drive(operator, script, i / FPS))
+        assert result.status == "ok"
+        targets.append(result.p_target_body_m)
+    expected = GEOMETRY.reach_m / 0.57 * np.array([0.30, -0.10, -0.20]) + GEOMETRY.shoulder_body_m
+    assert np.max(np.linalg.norm(np.array(targets) - expected, axis=1)) < 0.01
