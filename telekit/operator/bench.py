@@ -44,7 +44,9 @@ def _stats(values_ms: list[float]) -> dict[str, float]:
 def bench_track(frames: int = 60, warmup: int = 5, depth_m: float = 1.5) -> dict:
     """Time ``frames`` frames of the astronaut photo (640×480, flat depth) through the tracker,
     after ``warmup`` frames; the rest of the pipeline is timed with the EMA and the Kalman
-    smoother side by side (the same landmarks feed both)."""
+    smoother side by side (the same landmarks feed both). ``total_cpu`` is the CPU time of the
+    whole process (all threads) per frame, less sensitive than wall time to other processes
+    sharing the cores; ``fps_cpu_time`` = 1000 / its median."""
     rgb = person_photo()
     intrinsics = PinholeIntrinsics.from_fov(640, 480, 60.0)
     depth = np.full((480, 640), depth_m, np.float32)
@@ -52,13 +54,14 @@ def bench_track(frames: int = 60, warmup: int = 5, depth_m: float = 1.5) -> dict
     ema = OperatorTracker(OperatorConfig(), landmarker=landmarker)
     kalman = OperatorTracker(replace(OperatorConfig(), smoother=SmootherConfig(kind="kalman")))
     samples: dict[str, list[float]] = {"pose": [], "hands": [], "rest_ema": [],
-                                       "rest_kalman": [], "total": []}
+                                       "rest_kalman": [], "total": [], "total_cpu": []}
     statuses = []
     for index in range(warmup + frames):
         stamp = index / 30.0
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         result = ema.step(OperatorFrame(stamp, rgb, depth, intrinsics))
         total = (time.perf_counter() - start) * 1e3
+        total_cpu = (time.process_time() - start_cpu) * 1e3
         other = kalman.step(OperatorFrame(stamp, rgb, depth, intrinsics, result.landmarks))
         if index < warmup:
             continue
@@ -68,6 +71,7 @@ def bench_track(frames: int = 60, warmup: int = 5, depth_m: float = 1.5) -> dict
         samples["rest_ema"].append(result.timings_ms["rest"])
         samples["rest_kalman"].append(other.timings_ms["rest"])
         samples["total"].append(total)
+        samples["total_cpu"].append(total_cpu)
     landmarker.close()
     total = _stats(samples["total"])
     return {
@@ -79,5 +83,6 @@ def bench_track(frames: int = 60, warmup: int = 5, depth_m: float = 1.5) -> dict
         "per_frame_ms": {name: _stats(values) for name, values in samples.items()},
         "fps_median": round(1000.0 / total["median"], 1),
         "fps_p95": round(1000.0 / total["p95"], 1),
+        "fps_cpu_time": round(1000.0 / float(np.median(samples["total_cpu"])), 1),
         "status_ok_fraction": round(statuses.count("ok") / len(statuses), 3),
     }

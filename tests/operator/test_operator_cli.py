@@ -138,5 +138,6 @@ def test_bench_track_json():
     result = _run("bench", "track", "--json", "--frames", "3")
     assert result.exit_code == 0, result.output
     report = json.loads(result.output[result.output.index("{"):])
-    assert set(report["per_frame_ms"]) == {"pose", "hands", "rest_ema", "rest_kalman", "total"}
+    assert set(report["per_frame_ms"]) == {"pose", "hands", "rest_ema", "rest_kalman", "total",
+                                         "total_cpu"}
     assert report["status_ok_fraction"] >= 0.0 and report["threads"]["cpu_count"] >= 1
