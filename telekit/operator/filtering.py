@@ -14,6 +14,7 @@ from typing import Protocol
 
 import numpy as np
 
+from telekit.errors import UserError
 from telekit.operator.body_frame import orthonormalize_axes
 from telekit.operator.config import RejectionConfig, SmootherConfig
 from telekit.registry import Registry
@@ -90,7 +91,8 @@ class EmaSmoother:
 
     def __init__(self, config: SmootherConfig = SmootherConfig()) -> None:
         if not 0.0 < config.alpha <= 1.0:
-            raise ValueError(f"smoother.alpha must lie in (0, 1], got {config.alpha}")
+            raise UserError(f"smoother.alpha must lie in (0, 1] (paper: 0.3 … 0.5), got "
+                            f"{config.alpha}")
         self.alpha = config.alpha
         self._state: np.ndarray | None = None
 

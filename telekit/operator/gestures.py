@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from telekit.errors import UserError
 from telekit.operator.config import GestureConfig
 from telekit.operator.landmarks import HAND
 
@@ -97,7 +98,8 @@ class GestureInterpreter:
 
     def __init__(self, config: GestureConfig = GestureConfig()) -> None:
         if config.initial_mode not in MODES:
-            raise ValueError(f"gestures.initial_mode must be one of {MODES}")
+            raise UserError(f"gestures.initial_mode {config.initial_mode!r}: must be one of "
+                            f"{MODES}")
         self.config = config
         self.mode = config.initial_mode
         self.gripper = "open"

@@ -228,3 +228,25 @@ def test_operator_walking_and_turning_keeps_the_command():
         targets.append(result.p_target_body_m)
     expected = GEOMETRY.reach_m / 0.57 * np.array([0.30, -0.10, -0.20]) + GEOMETRY.shoulder_body_m
     assert np.max(np.linalg.norm(np.array(targets) - expected, axis=1)) < 0.01
+
+
+def test_walking_out_of_view_and_back():
+    """Walking sideways out of the image and back at 1 m/s: the command never jumps."""
+    operator = _operator()
+    tracker = OperatorTracker()
+
+    def script(t):
+        y = 3.0 - abs(t - 3.0)  # out to y = 3 m at t = 3 s, then back
+        return OperatorKeyframe((0.30, -0.10, -0.20), "open_palm",
+                                body_position_world_m=(2.5, y))
+
+    statuses, targets = [], []
+    for i in range(int(6 * FPS) + 1):
+        result = tracker.step(drive(operator, script, i / FPS))
+        statuses.append(result.status)
+        targets.append(result.p_target_body_m)
+    targets = np.array(targets)
+    expected = GEOMETRY.reach_m / 0.57 * np.array([0.30, -0.10, -0.20]) + GEOMETRY.shoulder_body_m
+    assert "no_person" in statuses and statuses[0] == statuses[-1] == "ok"
+    assert np.max(np.linalg.norm(np.diff(targets, axis=0), axis=1)) < 0.01
+    assert np.max(np.linalg.norm(targets - expected, axis=1)) < 0.02
