@@ -28,6 +28,8 @@ def test_astronaut_upper_body_photo():
     assert last.status == "ok"
     assert last.vertical_axis == "camera"
     assert last.p_target_body_m is not None and np.all(np.isfinite(last.p_target_body_m))
+    # the right wrist hangs below the right shoulder in the photo: the robot hand goes down
+    assert last.p_target_body_m[2] < 0.188 - 0.3
     # x̂ lies along the shoulder line, pointing to the operator's right (image left)
     uv = last.landmarks.pose_uv_px
     shoulder_line = uv[12] - uv[11]
