@@ -106,3 +106,117 @@ def test_multi_camera_recording_needs_one_camera(tmp_path):
         next(open_source(str(tmp_path)))
     frame = next(open_source(str(tmp_path / "hand")))
     assert frame.rgb.shape == (6, 8, 3)
+
+
+class _FakeCapture:
+    """cv2.VideoCapture stand-in: 40×30 BGR frames (and a 16-bit mm depth map for OpenNI2)."""
+
+    opened_with = None
+
+    def __init__(self, index):
+        _FakeCapture.opened_with = index
+        self.released = False
+
+    def isOpened(self):  # noqa: N802 (OpenCV's name)
+        return True
+
+    def set(self, *_):
+        return True
+
+    def get(self, _):
+        return 0.0
+
+    def grab(self):
+        return True
+
+    def retrieve(self, image=None, flag=None):
+        import cv2
+
+        if flag == cv2.CAP_OPENNI_DEPTH_MAP:
+            return True, np.full((30, 40), 1200, np.uint16)
+        return True, np.full((30, 40, 3), (10, 20, 30), np.uint8)
+
+    def release(self):
+        self.released = True
+
+
+def test_opencv_camera_with_depth_constant_and_openni(monkeypatch):
+    import cv2
+
+    monkeypatch.setattr(cv2, "VideoCapture", _FakeCapture)
+    frame = next(open_source("camera:1", SourceOptions(depth_constant_m=1.7,
+                                                       horizontal_fov_deg=90.0)))
+    assert _FakeCapture.opened_with == 1
+    np.testing.assert_allclose(frame.depth_m, 1.7)
+    assert frame.rgb[0, 0].tolist() == [30, 20, 10]  # BGR → RGB
+    assert frame.intrinsics.fx == pytest.approx(20.0 / np.tan(np.deg2rad(45.0)))
+    frame = next(open_source("camera:2", SourceOptions(depth="openni2")))
+    assert _FakeCapture.opened_with == cv2.CAP_OPENNI2 + 2
+    np.testing.assert_allclose(frame.depth_m, 1.2)
+
+
+def _fake_pyzed():
+    sl = types.ModuleType("pyzed.sl")
+    success = "SUCCESS"
+
+    class Mat:
+        def __init__(self):
+            self.data = None
+
+        def get_data(self):
+            return self.data
+
+    class Camera:
+        closed = False
+
+        def open(self, _):
+            return success
+
+        def get_camera_information(self):
+            left = types.SimpleNamespace(fx=30.0, fy=30.0, cx=20.0, cy=15.0)
+            config = types.SimpleNamespace(
+                calibration_parameters=types.SimpleNamespace(left_cam=left),
+                resolution=types.SimpleNamespace(width=40, height=30))
+            return types.SimpleNamespace(camera_configuration=config)
+
+        def grab(self, _):
+            return success
+
+        def retrieve_image(self, mat, _):
+            mat.data = np.zeros((30, 40, 4), np.uint8)
+            mat.data[..., 2] = 200  # red in BGRA
+
+        def retrieve_measure(self, mat, _):
+            mat.data = np.full((30, 40), 2.5, np.float32)
+            mat.data[0, 0] = np.nan
+
+        def get_timestamp(self, _):
+            return types.SimpleNamespace(get_milliseconds=lambda: 5000)
+
+        def close(self):
+            Camera.closed = True
+
+    sl.Camera, sl.Mat = Camera, Mat
+    sl.InitParameters = lambda: types.SimpleNamespace()
+    sl.RuntimeParameters = lambda: None
+    sl.ERROR_CODE = types.SimpleNamespace(SUCCESS=success)
+    sl.UNIT = types.SimpleNamespace(METER="m")
+    sl.VIEW = types.SimpleNamespace(LEFT="left")
+    sl.MEASURE = types.SimpleNamespace(DEPTH="depth")
+    sl.TIME_REFERENCE = types.SimpleNamespace(IMAGE="image")
+    package = types.ModuleType("pyzed")
+    package.sl = sl
+    return package, sl, Camera
+
+
+def test_zed_frames(monkeypatch):
+    package, sl, camera = _fake_pyzed()
+    monkeypatch.setitem(sys.modules, "pyzed", package)
+    monkeypatch.setitem(sys.modules, "pyzed.sl", sl)
+    frames = open_source("zed")
+    frame = next(frames)
+    assert frame.rgb[0, 0].tolist() == [200, 0, 0] and frame.stamp_s == 5.0
+    assert np.isnan(frame.depth_m[0, 0]) and frame.depth_m[1, 1] == pytest.approx(2.5)
+    assert frame.intrinsics.width == 40 and frame.intrinsics.fx == 30.0
+    frames.close()
+    assert camera.closed
