@@ -117,7 +117,9 @@ def bench_track_command(as_json, frames):
     for stage, stats in report["per_frame_ms"].items():
         table.add_row(stage, f"{stats['median']:.2f}", f"{stats['p95']:.2f}")
     Console().print(table)
-    click.echo(f"fps (median frame): {report['fps_median']}, threads: {report['threads']}")
+    click.echo(f"fps (median frame): {report['fps_median']}, from CPU time: "
+               f"{report['fps_cpu_time']}, load average: {report['load_average_1min']}, "
+               f"threads: {report['threads']}")
 
 
 COMMANDS = [("", track_command), ("bench", bench_track_command)]
