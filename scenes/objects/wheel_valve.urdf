@@ -57,12 +57,12 @@
       <collision><origin xyz="0.00000 0.07778 -0.07778" rpy="5.49779 0.00000 0.00000"/><geometry><cylinder radius="0.012" length="0.0464"/></geometry></collision>
       <visual><origin xyz="0.00000 0.10163 -0.04210" rpy="5.89049 0.00000 0.00000"/><geometry><cylinder radius="0.012" length="0.0464"/></geometry><material name="red"/></visual>
       <collision><origin xyz="0.00000 0.10163 -0.04210" rpy="5.89049 0.00000 0.00000"/><geometry><cylinder radius="0.012" length="0.0464"/></geometry></collision>
-      <visual><origin xyz="0.00000 0.00000 0.05500" rpy="0.00000 0.00000 0.00000"/><geometry><cylinder radius="0.007" length="0.11"/></geometry><material name="red"/></visual>
-      <collision><origin xyz="0.00000 0.00000 0.05500" rpy="0.00000 0.00000 0.00000"/><geometry><cylinder radius="0.007" length="0.11"/></geometry></collision>
-      <visual><origin xyz="0.00000 -0.04763 -0.02750" rpy="2.09440 0.00000 0.00000"/><geometry><cylinder radius="0.007" length="0.11"/></geometry><material name="red"/></visual>
-      <collision><origin xyz="0.00000 -0.04763 -0.02750" rpy="2.09440 0.00000 0.00000"/><geometry><cylinder radius="0.007" length="0.11"/></geometry></collision>
-      <visual><origin xyz="0.00000 0.04763 -0.02750" rpy="4.18879 0.00000 0.00000"/><geometry><cylinder radius="0.007" length="0.11"/></geometry><material name="red"/></visual>
-      <collision><origin xyz="0.00000 0.04763 -0.02750" rpy="4.18879 0.00000 0.00000"/><geometry><cylinder radius="0.007" length="0.11"/></geometry></collision>
+      <visual><origin xyz="0.00000 0.04763 0.02750" rpy="-1.04720 0.00000 0.00000"/><geometry><cylinder radius="0.007" length="0.11"/></geometry><material name="red"/></visual>
+      <collision><origin xyz="0.00000 0.04763 0.02750" rpy="-1.04720 0.00000 0.00000"/><geometry><cylinder radius="0.007" length="0.11"/></geometry></collision>
+      <visual><origin xyz="0.00000 -0.04763 0.02750" rpy="1.04720 0.00000 0.00000"/><geometry><cylinder radius="0.007" length="0.11"/></geometry><material name="red"/></visual>
+      <collision><origin xyz="0.00000 -0.04763 0.02750" rpy="1.04720 0.00000 0.00000"/><geometry><cylinder radius="0.007" length="0.11"/></geometry></collision>
+      <visual><origin xyz="0.00000 -0.00000 -0.05500" rpy="3.14159 0.00000 0.00000"/><geometry><cylinder radius="0.007" length="0.11"/></geometry><material name="red"/></visual>
+      <collision><origin xyz="0.00000 -0.00000 -0.05500" rpy="3.14159 0.00000 0.00000"/><geometry><cylinder radius="0.007" length="0.11"/></geometry></collision>
       <visual><origin xyz="0.00000 0.00000 0.00000" rpy="0.00000 1.57080 0.00000"/><geometry><cylinder radius="0.025" length="0.04"/></geometry><material name="red"/></visual>
       <collision><origin xyz="0.00000 0.00000 0.00000" rpy="0.00000 1.57080 0.00000"/><geometry><cylinder radius="0.025" length="0.04"/></geometry></collision>
   </link>
