@@ -1,0 +1,117 @@
+"""The simulator's grounding backend: it sees only what the camera sees.
+
+Objects are those visible in the frame's segmentation buffer; the free-text prompt is matched
+against each visible object's name and description by token overlap (lower case, simple
+plural stripping, stop words dropped) — it never learns which object a task wants. The reply
+has the structure of a VLM detection: pixel box of the visible mask, candidate points (the
+catalog's affordance points that are visible, then mask points), and a simulated latency
+(the paper's 2.2 s median) that the pipeline applies in simulated time.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import numpy as np
+
+from telekit.geometry.camera import project_points
+from telekit.geometry.transforms import invert_transform, transform_points
+from telekit.grounding.detection import GROUNDERS, Detection, GroundingError
+from telekit.robot.interface import CameraFrame
+from telekit.sim.catalog import SceneCatalog
+
+__all__ = ["SimGrounderConfig", "SimGrounder", "text_tokens", "match_score"]
+
+_STOP_WORDS = frozenset(
+    "a an the of on in at to with and or for this that these those me my please its it".split())
+
+
+def text_tokens(text: str) -> frozenset[str]:
+    """Normalised word set: lower case, alphanumeric runs, stop words out, plural 's' off."""
+    words = re.findall(r"[a-z0-9]+", text.lower().replace("_", " "))
+    return frozenset(w[:-1] if len(w) > 3 and w.endswith("s") and not w.endswith("ss") else w
+                     for w in words if w not in _STOP_WORDS)
+
+
+def match_score(prompt: str, name: str, description: str) -> float:
+    """Fraction of the prompt's tokens found in the object's name and description."""
+    query = text_tokens(prompt)
+    if not query:
+        return 0.0
+    return len(query & text_tokens(f"{name} {description}")) / len(query)
+
+
+@dataclass(frozen=True)
+class SimGrounderConfig:
+    """Attributes:
+        latency_s: simulated grounding latency (paper: warm VLM call, median 2.2 s).
+        min_match: least fraction of prompt tokens an object must match.
+        min_visible_px: fewer visible pixels than this and an object is not seen.
+        max_points: candidate points returned.
+        affordance_depth_tol_m: a projected affordance point counts as visible when the
+            measured depth there is within this of its own depth.
+    """
+
+    latency_s: float = 2.2
+    min_match: float = 0.5
+    min_visible_px: int = 30
+    max_points: int = 3
+    affordance_depth_tol_m: float = 0.03
+
+
+class SimGrounder:
+    """Grounding from the segmentation buffer and a :class:`SceneCatalog`."""
+
+    name = "sim"
+
+    def __init__(self, catalog: SceneCatalog, config: SimGrounderConfig = SimGrounderConfig()
+                 ) -> None:
+        self.catalog = catalog
+        self.config = config
+        self.simulated_latency_s = config.latency_s
+
+    def _visible_affordances(self, frame: CameraFrame, object_id: int) -> np.ndarray:
+        points_world = np.asarray(self.catalog.affordance_points_world_m(object_id), float)
+        if points_world.size == 0:
+            return np.zeros((0, 2))
+        points_camera = transform_points(invert_transform(frame.world_T_camera), points_world)
+        uv = project_points(frame.intrinsics, points_camera)
+        k = frame.intrinsics
+        keep = []
+        for (u, v), z in zip(uv, points_camera[:, 2]):
+            if not (np.isfinite(u) and 0 <= u <= k.width - 1 and 0 <= v <= k.height - 1):
+                continue
+            iu, iv = int(round(u)), int(round(v))
+            d = frame.depth_m[max(iv - 1, 0): iv + 2, max(iu - 1, 0): iu + 2]
+            if np.any(np.abs(d - z) < self.config.affordance_depth_tol_m):
+                keep.append((u, v))
+        return np.array(keep, dtype=float).reshape(-1, 2)
+
+    def ground(self, frame: CameraFrame, prompt: str) -> Detection:
+        if frame.segmentation is None:
+            raise GroundingError("the sim grounding backend needs a frame with segmentation")
+        ids, counts = np.unique(frame.segmentation, return_counts=True)
+        visible = {int(i): int(c) for i, c in zip(ids, counts)
+                   if i >= 1 and c >= self.config.min_visible_px}
+        scored = [(match_score(prompt, o.name, o.description), visible[o.object_id], o)
+                  for o in self.catalog.objects if o.object_id in visible]
+        scored = [s for s in scored if s[0] >= self.config.min_match]
+        if not scored:
+            raise GroundingError(f"nothing found for {prompt!r} in the {frame.camera} camera")
+        score, _, best = max(scored, key=lambda s: (s[0], s[1]))
+        mask = frame.segmentation == best.object_id
+        vs, us = np.nonzero(mask)
+        bbox = np.array([us.min(), vs.min(), us.max(), vs.max()], dtype=float)
+        centre = np.array([us.mean(), vs.mean()])
+        nearest = np.argmin((us - centre[0]) ** 2 + (vs - centre[1]) ** 2)
+        points = np.vstack([self._visible_affordances(frame, best.object_id),
+                            [[us[nearest], vs[nearest]]]])[: self.config.max_points]
+        height, width = mask.shape
+        return Detection(best.description, float(score), bbox, points, self.name,
+                         self.config.latency_s, (width, height))
+
+
+@GROUNDERS.register("sim")
+def make_sim_grounder(catalog: SceneCatalog, **options) -> SimGrounder:
+    return SimGrounder(catalog, SimGrounderConfig(**options))
