@@ -165,7 +165,7 @@ class OpenAIGrounder:
             if exc.code == 429 or exc.code >= 500:
                 raise _Retryable(message) from None
             raise GroundingError(message + f": {exc.read()[:200]!r}") from None
-        except (TimeoutError, socket.timeout):
+        except TimeoutError:
             raise _Retryable(f"no reply from {self.url} within {self.config.timeout_s:g} s"
                              ) from None
         except urllib.error.URLError as exc:

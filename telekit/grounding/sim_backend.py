@@ -60,6 +60,12 @@ class SimGrounderConfig:
     affordance_depth_tol_m: float = 0.03
 
 
+def _nearest_mask_pixel(mask: np.ndarray, u: float, v: float) -> tuple[float, float]:
+    vs, us = np.nonzero(mask)
+    i = int(np.argmin((us - u) ** 2 + (vs - v) ** 2))
+    return float(us[i]), float(vs[i])
+
+
 class SimGrounder:
     """Grounding from the segmentation buffer and a :class:`SceneCatalog`."""
 
@@ -71,7 +77,10 @@ class SimGrounder:
         self.config = config
         self.simulated_latency_s = config.latency_s
 
-    def _visible_affordances(self, frame: CameraFrame, object_id: int) -> np.ndarray:
+    def _visible_affordances(self, frame: CameraFrame, object_id: int, mask: np.ndarray
+                             ) -> np.ndarray:
+        """Projected affordance points with a matching depth return, each snapped to the
+        nearest pixel of the object's mask (a pointing model points *on* the object)."""
         points_world = np.asarray(self.catalog.affordance_points_world_m(object_id), float)
         if points_world.size == 0:
             return np.zeros((0, 2))
@@ -79,20 +88,20 @@ class SimGrounder:
         uv = project_points(frame.intrinsics, points_camera)
         k = frame.intrinsics
         keep = []
-        for (u, v), z in zip(uv, points_camera[:, 2]):
+        for (u, v), z in zip(uv, points_camera[:, 2], strict=False):
             if not (np.isfinite(u) and 0 <= u <= k.width - 1 and 0 <= v <= k.height - 1):
                 continue
             iu, iv = int(round(u)), int(round(v))
             d = frame.depth_m[max(iv - 1, 0): iv + 2, max(iu - 1, 0): iu + 2]
             if np.any(np.abs(d - z) < self.config.affordance_depth_tol_m):
-                keep.append((u, v))
+                keep.append(_nearest_mask_pixel(mask, u, v))
         return np.array(keep, dtype=float).reshape(-1, 2)
 
     def ground(self, frame: CameraFrame, prompt: str) -> Detection:
         if frame.segmentation is None:
             raise GroundingError("the sim grounding backend needs a frame with segmentation")
         ids, counts = np.unique(frame.segmentation, return_counts=True)
-        visible = {int(i): int(c) for i, c in zip(ids, counts)
+        visible = {int(i): int(c) for i, c in zip(ids, counts, strict=False)
                    if i >= 1 and c >= self.config.min_visible_px}
         scored = [(match_score(prompt, o.name, o.description), visible[o.object_id], o)
                   for o in self.catalog.objects if o.object_id in visible]
@@ -103,10 +112,9 @@ class SimGrounder:
         mask = frame.segmentation == best.object_id
         vs, us = np.nonzero(mask)
         bbox = np.array([us.min(), vs.min(), us.max(), vs.max()], dtype=float)
-        centre = np.array([us.mean(), vs.mean()])
-        nearest = np.argmin((us - centre[0]) ** 2 + (vs - centre[1]) ** 2)
-        points = np.vstack([self._visible_affordances(frame, best.object_id),
-                            [[us[nearest], vs[nearest]]]])[: self.config.max_points]
+        centre = _nearest_mask_pixel(mask, us.mean(), vs.mean())
+        points = np.vstack([self._visible_affordances(frame, best.object_id, mask),
+                            [centre]])[: self.config.max_points]
         height, width = mask.shape
         return Detection(best.description, float(score), bbox, points, self.name,
                          self.config.latency_s, (width, height))

@@ -117,6 +117,8 @@ class SimMaskTracker:
         pixel = _pixel(frame, point_px)
         if pixel is not None:
             u, v = pixel
+            if frame.segmentation[v, u] >= 1:
+                return int(frame.segmentation[v, u])
             patch = frame.segmentation[max(v - 1, 0): v + 2, max(u - 1, 0): u + 2].ravel()
             patch = patch[patch >= 1]
             if patch.size:
@@ -238,8 +240,8 @@ class ClassicMaskTracker:
             pixel = _pixel(frame, seed)
             if pixel is None or blocked[pixel[1] + 1, pixel[0] + 1]:
                 continue
-            step = self.config.depth_step_m + self.config.depth_step_rel * depth[pixel[1],
-                                                                                pixel[0]]
+            step = self.config.depth_step_m + self.config.depth_step_rel * float(depth[pixel[1],
+                                                                                      pixel[0]])
             fill = blocked.copy()
             cv2.floodFill(depth, fill, pixel, 0, step, step,
                           4 | cv2.FLOODFILL_MASK_ONLY | (2 << 8))

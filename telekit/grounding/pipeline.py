@@ -1,0 +1,489 @@
+"""The grounding pipeline of the teleoperation loop: prompt → detection → masks → {G}.
+
+Lifecycle (paper, "Tracking Lifecycle")::
+
+    idle ──request──► grounding ──detection──► initialising ──lock──► tracking ◄──► lost
+                         │                          │
+                         └──────── failure ─────────┴──► failed (no assistance; reason says why)
+
+A VLM call happens only on :meth:`GroundingPipeline.request` (explicit trigger) or
+:meth:`GroundingPipeline.set_prompt` with a changed prompt; a loss freezes {G} and the
+per-camera trackers re-acquire from their memory. Every state change is logged
+(``telekit.grounding.pipeline``) and its reason is kept in :attr:`GroundingPipeline.reason`.
+"""
+
+from __future__ import annotations
+
+import logging
+from concurrent.futures import Future, ThreadPoolExecutor
+from dataclasses import dataclass, field, fields
+from enum import Enum
+
+import numpy as np
+
+from telekit.errors import UserError
+from telekit.grounding.detection import Detection, GroundingBackend, GroundingError
+from telekit.grounding.frames import UprightView, upright_view
+from telekit.grounding.latch import GraspFrame, GraspFrameLatch, LatchConfig, grasp_frame_pose
+from telekit.grounding.target import (
+    SeedConfig,
+    backproject_world,
+    body_camera_seed,
+    depth_consistent,
+    object_centre_world,
+    pixel_depth_m,
+    reproject_world,
+    select_affordance,
+    target_aabb_world,
+)
+from telekit.grounding.trackers import MaskTracker, TargetMask, mask_points_world
+from telekit.robot.interface import CameraFrame
+
+__all__ = ["TrackingState", "PipelineConfig", "GroundingStatus", "GroundingResult",
+           "GroundingPipeline", "camera_motion"]
+
+LOG = logging.getLogger(__name__)
+
+
+class TrackingState(str, Enum):
+    IDLE = "idle"
+    GROUNDING = "grounding"
+    INITIALISING = "initialising"
+    TRACKING = "tracking"
+    LOST = "lost"
+    FAILED = "failed"
+
+
+@dataclass(frozen=True)
+class PipelineConfig:
+    """Attributes:
+        hand_camera: the camera grounding runs on.
+        upright: rotate the hand image to gravity-upright before grounding.
+        max_camera_speed_m_s: view-stability gate on the hand camera's linear speed.
+        max_camera_rate_rad_s: view-stability gate on its angular speed.
+        max_frame_age_s: view-stability gate on ``now − frame.stamp_s`` (frame latency).
+        grounding_timeout_s: give up when no stable view + reply within this.
+        lock_frames: consecutive depth-consistent hand masks that end initialisation.
+        init_timeout_s: give up when the hand tracker has not locked within this.
+        aabb_margin_m: padding of the target AABB (ESDF carve-out).
+        latch: {G} latch parameters.
+        seed: body-camera seeding / depth-consistency parameters.
+    """
+
+    hand_camera: str = "hand"
+    upright: bool = True
+    max_camera_speed_m_s: float = 0.05
+    max_camera_rate_rad_s: float = 0.15
+    max_frame_age_s: float = 0.2
+    grounding_timeout_s: float = 20.0
+    lock_frames: int = 2
+    init_timeout_s: float = 3.0
+    aabb_margin_m: float = 0.03
+    latch: LatchConfig = field(default_factory=LatchConfig)
+    seed: SeedConfig = field(default_factory=SeedConfig)
+
+    @classmethod
+    def from_dict(cls, data: dict) -> PipelineConfig:
+        """Build from YAML data; unknown keys raise :class:`UserError` naming the key."""
+        nested = {"latch": LatchConfig, "seed": SeedConfig}
+        known = {f.name for f in fields(cls)}
+        values = {}
+        for key, value in (data or {}).items():
+            if key not in known:
+                raise UserError(f"grounding config: unknown key {key!r}; valid: "
+                                f"{', '.join(sorted(known))}")
+            if key in nested:
+                sub_known = {f.name for f in fields(nested[key])}
+                bad = sorted(set(value) - sub_known)
+                if bad:
+                    raise UserError(f"grounding config: unknown key {key}.{bad[0]!r}; valid: "
+                                    f"{', '.join(sorted(sub_known))}")
+                value = nested[key](**value)
+            values[key] = value
+        return cls(**values)
+
+
+@dataclass(frozen=True)
+class GroundingResult:
+    """What one grounding produced, in the native hand image and in world.
+
+    Attributes:
+        detection: the detection in native hand-image pixels.
+        frame: the hand frame that was grounded.
+        affordance_px: the selected candidate point (native pixels), or None.
+        affordance_iou: its mask-to-box IoU.
+        p_affordance_world_m: back-projected affordance point (world), or None without depth.
+        roll_rad: the upright roll applied before grounding.
+    """
+
+    detection: Detection
+    frame: CameraFrame
+    affordance_px: np.ndarray | None
+    affordance_iou: float
+    p_affordance_world_m: np.ndarray | None
+    roll_rad: float
+
+
+@dataclass(frozen=True)
+class GroundingStatus:
+    """Snapshot returned by every :meth:`GroundingPipeline.update`."""
+
+    state: TrackingState
+    reason: str
+    stamp_s: float
+    grasp_frame: GraspFrame | None
+    cameras_tracking: tuple[str, ...]
+    grounding_calls: int
+
+    @property
+    def assist_available(self) -> bool:
+        """Whether the controller has a {G} to use (tracking, or frozen while lost)."""
+        return self.grasp_frame is not None
+
+
+def camera_motion(previous: CameraFrame, current: CameraFrame) -> tuple[float, float]:
+    """(linear m/s, angular rad/s) of the camera between two frames (inf if Δt ≤ 0)."""
+    dt = current.stamp_s - previous.stamp_s
+    if dt <= 0:
+        return float("inf"), float("inf")
+    dp = np.linalg.norm(current.world_T_camera[:3, 3] - previous.world_T_camera[:3, 3])
+    dr = previous.world_T_camera[:3, :3].T @ current.world_T_camera[:3, :3]
+    angle = np.arccos(np.clip((np.trace(dr) - 1.0) / 2.0, -1.0, 1.0))
+    return float(dp / dt), float(angle / dt)
+
+
+@dataclass
+class _Call:
+    generation: int
+    view: UprightView
+    started_s: float
+    future: Future | None = None
+    result: Detection | None = None
+    error: Exception | None = None
+    release_s: float = 0.0
+
+
+class GroundingPipeline:
+    """Grounding, per-camera trackers and {G}; call :meth:`update` at the mask rate."""
+
+    def __init__(self, backend: GroundingBackend, trackers: dict[str, MaskTracker],
+                 config: PipelineConfig = PipelineConfig()) -> None:
+        if config.hand_camera not in trackers:
+            raise UserError(f"no tracker for the hand camera {config.hand_camera!r}")
+        self.backend = backend
+        self.trackers = trackers
+        self.config = config
+        self.state = TrackingState.IDLE
+        self.reason = "no target requested"
+        self.prompt: str | None = None
+        self.grounding_calls = 0
+        self.last_grounding: GroundingResult | None = None
+        self.masks: dict[str, TargetMask] = {}
+        self.target_aabb_world: tuple[np.ndarray, np.ndarray] | None = None
+        self._latch = GraspFrameLatch(config.latch)
+        self._executor: ThreadPoolExecutor | None = None
+        self._generation = 0
+        self._call: _Call | None = None
+        self._previous_hand: CameraFrame | None = None
+        self._clear_target()
+
+    # ---- public API -------------------------------------------------------------------------
+    @property
+    def grasp_frame_world(self) -> GraspFrame | None:
+        """{G} (world-latched; frozen while lost); None before lock or after a failure."""
+        return self._latch.frame
+
+    def request(self, prompt: str) -> None:
+        """Explicit trigger: ground ``prompt`` anew (drops the current target and {G})."""
+        if not prompt or not prompt.strip():
+            raise UserError("grounding prompt is empty")
+        self.prompt = prompt.strip()
+        self._generation += 1
+        self._call = None
+        self._clear_target()
+        self._set_state(TrackingState.GROUNDING, f"grounding {self.prompt!r} requested")
+
+    def set_prompt(self, prompt: str) -> bool:
+        """Ground only when the prompt changed; True when a request was made."""
+        if prompt.strip() == self.prompt and self.state != TrackingState.IDLE:
+            return False
+        self.request(prompt)
+        return True
+
+    def cancel(self) -> None:
+        self._generation += 1
+        self._call = None
+        self._clear_target()
+        self._set_state(TrackingState.IDLE, "cancelled")
+
+    def close(self) -> None:
+        if self._executor is not None:
+            self._executor.shutdown(wait=False, cancel_futures=True)
+            self._executor = None
+
+    def status(self, now_s: float) -> GroundingStatus:
+        return GroundingStatus(self.state, self.reason, now_s, self.grasp_frame_world,
+                               tuple(sorted(self.masks)), self.grounding_calls)
+
+    def update(self, frames_by_camera: dict[str, CameraFrame], now_s: float) -> GroundingStatus:
+        """Advance the lifecycle with the newest frames (any subset of cameras)."""
+        hand = frames_by_camera.get(self.config.hand_camera)
+        if self.state == TrackingState.GROUNDING:
+            self._step_grounding(hand, now_s)
+        if self.state == TrackingState.INITIALISING and hand is not None:
+            self._step_initialising(hand, now_s)
+        elif self.state in (TrackingState.TRACKING, TrackingState.LOST):
+            self._step_tracking(frames_by_camera, now_s)
+        if hand is not None:
+            self._previous_hand = hand
+        return self.status(now_s)
+
+    # ---- internals --------------------------------------------------------------------------
+    def _clear_target(self) -> None:
+        for tracker in self.trackers.values():
+            tracker.reset()
+        self.masks = {}
+        self.target_aabb_world = None
+        self._latch.frame = None
+        self._seeded: set[str] = set()
+        self._camera_reasons: dict[str, str] = {}
+        self._p_affordance: np.ndarray | None = None
+        self._approach = np.array([1.0, 0.0, 0.0])
+        self._object_points: np.ndarray | None = None
+        self._p_object: np.ndarray | None = None
+        self._extent_m = 0.1
+        self._offset = np.zeros(3)
+        self._lock_count = 0
+        self._state_since_s: float | None = None
+
+    def _set_state(self, state: TrackingState, reason: str) -> None:
+        if state != self.state:
+            LOG.info("grounding %s → %s: %s", self.state.value, state.value, reason)
+        elif reason != self.reason:
+            LOG.debug("grounding %s: %s", state.value, reason)
+        if state != self.state:
+            self._state_since_s = None
+        self.state, self.reason = state, reason
+
+    def _elapsed(self, now_s: float) -> float:
+        if self._state_since_s is None:
+            self._state_since_s = now_s
+        return now_s - self._state_since_s
+
+    def _fail(self, reason: str) -> None:
+        self._call = None
+        self._clear_target()
+        self._set_state(TrackingState.FAILED, reason + "; operator keeps control unassisted")
+
+    def _stability_problem(self, hand: CameraFrame, now_s: float) -> str | None:
+        cfg = self.config
+        age = now_s - hand.stamp_s
+        if age > cfg.max_frame_age_s:
+            return f"frame is {age:.2f} s old (> {cfg.max_frame_age_s} s)"
+        if self._previous_hand is None or self._previous_hand is hand:
+            return "need two hand frames to measure camera motion"
+        speed, rate = camera_motion(self._previous_hand, hand)
+        if speed > cfg.max_camera_speed_m_s:
+            return f"camera moving {speed:.3f} m/s (> {cfg.max_camera_speed_m_s})"
+        if rate > cfg.max_camera_rate_rad_s:
+            return f"camera turning {rate:.3f} rad/s (> {cfg.max_camera_rate_rad_s})"
+        return None
+
+    def _start_call(self, hand: CameraFrame, now_s: float) -> None:
+        view = upright_view(hand) if self.config.upright else UprightView(
+            hand, hand, 0.0, np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]))
+        call = _Call(self._generation, view, now_s)
+        self.grounding_calls += 1
+        if self.backend.simulated_latency_s is not None:
+            try:
+                call.result = self.backend.ground(view.frame, self.prompt)
+            except GroundingError as exc:
+                call.error = exc
+            call.release_s = now_s + self.backend.simulated_latency_s
+        else:
+            if self._executor is None:
+                self._executor = ThreadPoolExecutor(1, thread_name_prefix="telekit-grounding")
+            call.future = self._executor.submit(self.backend.ground, view.frame, self.prompt)
+        self._call = call
+        self._set_state(TrackingState.GROUNDING,
+                        f"{self.backend.name} grounding {self.prompt!r} in flight")
+
+    def _collect(self, now_s: float) -> bool:
+        """Move a finished call's outcome into ``call.result`` / ``call.error``."""
+        call = self._call
+        if call.future is not None:
+            if not call.future.done():
+                return False
+            try:
+                call.result = call.future.result()
+            except GroundingError as exc:
+                call.error = exc
+            except Exception as exc:  # a backend bug must not kill the teleop loop
+                call.error = GroundingError(f"{type(exc).__name__}: {exc}")
+            call.future = None
+            return True
+        return now_s >= call.release_s
+
+    def _step_grounding(self, hand: CameraFrame | None, now_s: float) -> None:
+        if self._elapsed(now_s) > self.config.grounding_timeout_s:
+            self._fail(f"grounding timed out after {self.config.grounding_timeout_s:g} s "
+                       f"({self.reason})")
+            return
+        if self._call is None:
+            if hand is None:
+                self._set_state(TrackingState.GROUNDING, "waiting for a hand-camera frame")
+                return
+            problem = self._stability_problem(hand, now_s)
+            if problem is not None:
+                self._set_state(TrackingState.GROUNDING, f"waiting for a stable view: {problem}")
+                return
+            self._start_call(hand, now_s)
+        if not self._collect(now_s):
+            return
+        call, self._call = self._call, None
+        if call.error is not None:
+            self._fail(f"grounding failed: {call.error}")
+            return
+        self._accept_detection(call, now_s)
+
+    def _accept_detection(self, call: _Call, now_s: float) -> None:
+        view, det = call.view, call.result
+        native = view.native
+        k = native.intrinsics
+        native_det = det.with_pixels(view.to_native_box(det.bbox_px),
+                                     np.clip(view.to_native_points(det.points_px), 0.0,
+                                             [k.width - 1, k.height - 1]),
+                                     (k.width, k.height))
+        hand_tracker = self.trackers[self.config.hand_camera]
+        choice = select_affordance(native_det.points_px, native_det.bbox_px,
+                                   native.depth_m.shape,
+                                   lambda uv: hand_tracker.segment_point(native, uv))
+        if choice is None:
+            self.last_grounding = GroundingResult(native_det, native, None, 0.0, None,
+                                                  view.roll_rad)
+            self._fail("no candidate point of the detection segments to an object")
+            return
+        depth = pixel_depth_m(native, choice.point_px, choice.mask)
+        if depth is None:
+            self.last_grounding = GroundingResult(native_det, native, choice.point_px,
+                                                  choice.iou, None, view.roll_rad)
+            self._fail("no depth at the affordance point")
+            return
+        p_aff = backproject_world(native, choice.point_px, depth)
+        self.last_grounding = GroundingResult(native_det, native, choice.point_px, choice.iou,
+                                              p_aff, view.roll_rad)
+        centre = object_centre_world(native, choice.mask)
+        self._p_affordance = p_aff
+        self._approach = p_aff - native.world_T_camera[:3, 3]
+        self._object_points = mask_points_world(native, choice.mask, 500)
+        if centre is not None:
+            self._p_object, self._extent_m = centre
+        else:
+            self._p_object = p_aff
+        self._set_state(TrackingState.INITIALISING,
+                        f"{native_det.label!r} grounded (score {native_det.score:.2f}, "
+                        f"IoU {choice.iou:.2f}); seeding the hand tracker")
+
+    def _seed_hand(self, hand: CameraFrame) -> TargetMask:
+        """Latency compensation: re-project the grounded world point (and the object's world
+        points for the box) into the current hand frame before seeding."""
+        uv, z = reproject_world(hand, self._p_affordance)
+        box = None
+        if self._object_points is not None and len(self._object_points):
+            uv_obj, z_obj = reproject_world(hand, self._object_points)
+            ok = np.isfinite(uv_obj).all(axis=1) & (z_obj > 0)
+            if ok.any():
+                box = np.concatenate([uv_obj[ok].min(axis=0), uv_obj[ok].max(axis=0)])
+        if not np.isfinite(uv).all():
+            return TargetMask(hand.camera, hand.stamp_s, None, hand,
+                              "grounded point is behind the camera")
+        self._seeded.add(hand.camera)
+        return self.trackers[hand.camera].seed(hand, uv, box)
+
+    def _tolerance_m(self) -> float:
+        return max(self.config.seed.depth_tol_m, 0.5 * self._extent_m)
+
+    def _check_depth(self, mask: TargetMask) -> TargetMask:
+        """Reject a mask whose measured depth disagrees with the reprojected object."""
+        if not mask.found or self._p_object is None:
+            return mask
+        _, z = reproject_world(mask.frame, self._p_object)
+        ok, measured = depth_consistent(mask.frame, mask.mask, float(z), self._tolerance_m())
+        if ok:
+            return mask
+        text = "no depth" if measured is None else f"{measured:.2f} m vs expected {float(z):.2f} m"
+        return TargetMask(mask.camera, mask.stamp_s, None, mask.frame,
+                          f"depth-consistency check rejected the mask ({text})")
+
+    def _step_initialising(self, hand: CameraFrame, now_s: float) -> None:
+        if self._elapsed(now_s) > self.config.init_timeout_s:
+            self._fail(f"hand tracker did not lock within {self.config.init_timeout_s:g} s")
+            return
+        tracker = self.trackers[hand.camera]
+        result = tracker.track(hand) if hand.camera in self._seeded else self._seed_hand(hand)
+        result = self._check_depth(result)
+        self._lock_count = self._lock_count + 1 if result.found else 0
+        if not result.found:
+            self._set_state(TrackingState.INITIALISING, f"hand tracker not locked: "
+                                                        f"{result.reason}")
+            return
+        self._absorb_hand_mask(result)
+        if self._lock_count < self.config.lock_frames:
+            return
+        self._offset = self._p_affordance - self._p_object
+        self._latch.latch(grasp_frame_pose(self._p_affordance, self._approach), now_s)
+        self._set_state(TrackingState.TRACKING, "hand tracker locked; {G} latched")
+
+    def _absorb_hand_mask(self, mask: TargetMask) -> bool:
+        """Publish a hand mask: object centre, extent and AABB. False without depth."""
+        self.masks[mask.camera] = mask
+        centre = object_centre_world(mask.frame, mask.mask)
+        aabb = target_aabb_world(mask.frame, mask.mask, self.config.aabb_margin_m)
+        if centre is None or aabb is None:
+            return False
+        self._p_object, self._extent_m = centre
+        self.target_aabb_world = aabb
+        return True
+
+    def _step_body(self, frame: CameraFrame) -> TargetMask:
+        tracker = self.trackers[frame.camera]
+        if frame.camera in self._seeded:
+            return self._check_depth(tracker.track(frame))
+        prompt = body_camera_seed(frame, self._p_object, self._extent_m, self.config.seed)
+        if isinstance(prompt, str):
+            return TargetMask(frame.camera, frame.stamp_s, None, frame, prompt)
+        result = self._check_depth(tracker.seed(frame, prompt.point_px, prompt.box_px))
+        if result.found:
+            self._seeded.add(frame.camera)
+        else:
+            tracker.reset()
+        return result
+
+    def _step_tracking(self, frames: dict[str, CameraFrame], now_s: float) -> None:
+        hand_name = self.config.hand_camera
+        for name, frame in frames.items():
+            if name not in self.trackers:
+                continue
+            if name == hand_name:
+                result = self._check_depth(self.trackers[name].track(frame))
+            else:
+                result = self._step_body(frame)
+            if not result.found:
+                self.masks.pop(name, None)
+                self._camera_reasons[name] = result.reason
+                continue
+            if name == hand_name:
+                if self._absorb_hand_mask(result):
+                    self._latch.update(self._p_object + self._offset, now_s)
+            else:
+                self.masks[name] = result
+        if self.masks:
+            if self.state == TrackingState.LOST:
+                self._latch.set_frozen(False)
+            self._set_state(TrackingState.TRACKING,
+                            f"tracking in {', '.join(sorted(self.masks))}")
+        elif frames:
+            self._latch.set_frozen(True)
+            reasons = "; ".join(f"{n}: {self._camera_reasons.get(n, 'no mask')}"
+                                for n in sorted(frames) if n in self.trackers)
+            self._set_state(TrackingState.LOST, f"target lost ({reasons}); {{G}} frozen")
