@@ -1,0 +1,210 @@
+import threading
+
+import numpy as np
+import pytest
+from grounding_synthetic import BODY_POSES, OCCLUDER, VALVE, Box, World, frames, hand_pose, render
+
+from telekit.grounding.detection import Detection
+from telekit.grounding.pipeline import GroundingPipeline, PipelineConfig, TrackingState
+from telekit.grounding.sim_backend import SimGrounder
+from telekit.grounding.target import mask_iou
+from telekit.grounding.trackers import TRACKERS
+from telekit.errors import UserError
+
+CAMERAS = ("hand", "frontleft", "frontright")
+PERIOD_S = 0.4  # 2.5 Hz masks
+
+
+def _pipeline(world, tracker="sim", **cfg):
+    backend = SimGrounder(world)
+    return GroundingPipeline(backend, {c: TRACKERS.make(tracker, c) for c in CAMERAS},
+                             PipelineConfig(**cfg))
+
+
+def _run(pipe, world, t0, steps, **kw):
+    statuses = []
+    for i in range(steps):
+        t = t0 + i * PERIOD_S
+        fr = frames(world, t, **kw)
+        statuses.append((fr, pipe.update(fr, t)))
+    return statuses
+
+
+@pytest.mark.parametrize("tracker", ["sim", "classic"])
+def test_grasp_frame_and_masks_follow_moving_camera(tracker):
+    world = World()
+    pipe = _pipeline(world, tracker)
+    pipe.request("wheel valve")
+    _run(pipe, world, 0.0, 9, roll_rad=0.6)
+    assert pipe.state == TrackingState.TRACKING, pipe.reason
+    true_grasp = world.affordance_points_world_m(VALVE)[0]
+    assert np.linalg.norm(pipe.grasp_frame_world.p_world_m - true_grasp) < 0.02
+    assert pipe.last_grounding.roll_rad == pytest.approx(-0.6, abs=1e-6)
+    # now the hand camera sways sideways at 5 cm/s: masks stay on the valve in every camera
+    for i in range(10):
+        t = 3.6 + i * PERIOD_S
+        fr = frames(world, t, sway_m_s=0.05, roll_rad=0.6)
+        status = pipe.update(fr, t)
+        assert status.state == TrackingState.TRACKING
+        assert set(status.cameras_tracking) == set(CAMERAS)
+        for cam in CAMERAS:
+            mask = pipe.masks[cam]
+            assert mask.frame is fr[cam] and mask.stamp_s == fr[cam].stamp_s
+            assert mask_iou(mask.mask, fr[cam].segmentation == VALVE) > 0.8
+    assert np.linalg.norm(pipe.grasp_frame_world.p_world_m - true_grasp) < 0.02
+    lo, hi = pipe.target_aabb_world
+    assert np.all(lo <= true_grasp) and np.all(hi >= true_grasp)
+    assert pipe.grounding_calls == 1
+
+
+@pytest.mark.parametrize("tracker", ["sim", "classic"])
+def test_occlusion_lost_then_reacquired_without_new_grounding(tracker):
+    world = World()
+    pipe = _pipeline(world, tracker)
+    pipe.request("wheel valve")
+    _run(pipe, world, 0.0, 10)
+    assert pipe.state == TrackingState.TRACKING
+    g_before = pipe.grasp_frame_world.p_world_m
+    world.occluder = Box(OCCLUDER, np.array([1.0, -0.3, 0.45]), np.array([1.1, 0.3, 1.2]),
+                         (150, 110, 60))
+    statuses = [s for _, s in _run(pipe, world, 4.0, 3)]
+    assert statuses[-1].state == TrackingState.LOST, statuses[-1].reason
+    assert "lost" in pipe.reason and statuses[-1].grasp_frame.frozen
+    np.testing.assert_allclose(pipe.grasp_frame_world.p_world_m, g_before)
+    assert pipe.masks == {}
+    world.occluder = None
+    statuses = [s for _, s in _run(pipe, world, 5.2, 3)]
+    assert statuses[-1].state == TrackingState.TRACKING, statuses[-1].reason
+    assert "hand" in statuses[-1].cameras_tracking
+    assert not pipe.grasp_frame_world.frozen
+    assert pipe.grounding_calls == 1
+    np.testing.assert_allclose(pipe.grasp_frame_world.p_world_m, g_before, atol=0.01)
+
+
+def test_object_moved_relatches_after_k_updates():
+    world = World()
+    pipe = _pipeline(world, "sim")
+    pipe.request("valve")
+    _run(pipe, world, 0.0, 10)
+    world.valve_centre = world.valve_centre + np.array([0.0, 0.08, 0.0])
+    true_grasp = world.affordance_points_world_m(VALVE)[0]
+    relatched_at = None
+    for i, (_, status) in enumerate(_run(pipe, world, 4.0, 8)):
+        if status.grasp_frame.relatches and relatched_at is None:
+            relatched_at = i
+    assert relatched_at == PipelineConfig().latch.consecutive - 1
+    assert np.linalg.norm(pipe.grasp_frame_world.p_world_m - true_grasp) < 0.02
+
+
+def test_unstable_view_gates_the_call_and_nothing_found_fails():
+    world = World()
+    pipe = _pipeline(world, "sim")
+    pipe.request("wheel valve")
+    for _, status in _run(pipe, world, 0.0, 4, sway_m_s=0.5):
+        assert status.state == TrackingState.GROUNDING
+    assert "camera moving" in pipe.reason and pipe.grounding_calls == 0
+    pipe.request("yellow forklift")
+    _run(pipe, world, 2.0, 9)
+    assert pipe.state == TrackingState.FAILED
+    assert "nothing found" in pipe.reason and "unassisted" in pipe.reason
+    assert pipe.grasp_frame_world is None
+
+
+def test_stale_frame_is_not_grounded():
+    world = World()
+    pipe = _pipeline(world, "sim", max_frame_age_s=0.1)
+    pipe.request("wheel valve")
+    for i in range(3):
+        pipe.update(frames(world, i * 0.4), i * 0.4 + 0.5)
+    assert "old" in pipe.reason and pipe.grounding_calls == 0
+
+
+def test_set_prompt_only_regrounds_on_change():
+    world = World()
+    pipe = _pipeline(world, "sim")
+    assert pipe.set_prompt("wheel valve")
+    _run(pipe, world, 0.0, 10)
+    assert not pipe.set_prompt("wheel valve") and pipe.state == TrackingState.TRACKING
+    assert pipe.set_prompt("pressure gauge") and pipe.state == TrackingState.GROUNDING
+    _run(pipe, world, 4.0, 10)
+    assert pipe.grounding_calls == 2 and "gauge" in pipe.last_grounding.detection.label
+    with pytest.raises(UserError):
+        pipe.request("  ")
+
+
+def test_body_camera_out_of_view_is_gated():
+    world = World()
+    pipe = _pipeline(world, "sim")
+    pipe.request("wheel valve")
+    away = BODY_POSES["frontleft"].copy()
+    away[:3, :3] = away[:3, :3] @ np.array([[-1.0, 0, 0], [0, 1, 0], [0, 0, -1]])
+    for i in range(10):
+        t = i * PERIOD_S
+        fr = frames(world, t)
+        fr["frontleft"] = render(world, "frontleft", away, t)
+        pipe.update(fr, t)
+    assert pipe.state == TrackingState.TRACKING
+    assert "frontleft" not in pipe.masks and "frontright" in pipe.masks
+    assert "field of view" in pipe._camera_reasons["frontleft"] or \
+        "depth" in pipe._camera_reasons["frontleft"]
+
+
+class _ThreadedBackend:
+    """A 'real' backend (wall-time call in the worker thread) that waits for a go signal."""
+
+    name = "fake"
+    simulated_latency_s = None
+
+    def __init__(self, world):
+        self.inner = SimGrounder(world)
+        self.go = threading.Event()
+        self.fail = False
+
+    def ground(self, frame, prompt) -> Detection:
+        self.go.wait(5.0)
+        if self.fail:
+            raise RuntimeError("model crashed")
+        return self.inner.ground(frame, prompt)
+
+
+def test_real_backend_runs_in_worker_thread_and_errors_become_failed_state():
+    world = World()
+    backend = _ThreadedBackend(world)
+    pipe = GroundingPipeline(backend, {c: TRACKERS.make("sim", c) for c in CAMERAS})
+    pipe.request("wheel valve")
+    _run(pipe, world, 0.0, 3)
+    assert pipe.state == TrackingState.GROUNDING and "in flight" in pipe.reason
+    backend.go.set()
+    for i in range(50):
+        t = 1.2 + i * PERIOD_S
+        pipe.update(frames(world, t), t)
+        if pipe.state == TrackingState.TRACKING:
+            break
+        if pipe._call is not None and pipe._call.future is not None:
+            pipe._call.future.exception(timeout=5.0)
+    assert pipe.state == TrackingState.TRACKING
+    backend.fail = True
+    pipe.request("wheel valve")
+    for i in range(50):
+        t = 30.0 + i * PERIOD_S
+        pipe.update(frames(world, t), t)
+        if pipe.state == TrackingState.FAILED:
+            break
+        if pipe._call is not None and pipe._call.future is not None:
+            pipe._call.future.exception(timeout=5.0)
+    assert pipe.state == TrackingState.FAILED and "model crashed" in pipe.reason
+    pipe.close()
+
+
+def test_config_from_dict_rejects_unknown_keys():
+    cfg = PipelineConfig.from_dict({"lock_frames": 3, "latch": {"consecutive": 5}})
+    assert cfg.lock_frames == 3 and cfg.latch.consecutive == 5
+    with pytest.raises(UserError, match="lock_frame"):
+        PipelineConfig.from_dict({"lock_frame": 3})
+    with pytest.raises(UserError, match="latch.'k'"):
+        PipelineConfig.from_dict({"latch": {"k": 3}})
+
+
+def test_hand_pose_helper_is_optical():
+    # sanity of the synthetic world: the hand camera looks along world +x
+    assert hand_pose()[:3, 2] @ np.array([1.0, 0, 0]) > 0.9

@@ -1,0 +1,84 @@
+import numpy as np
+import pytest
+from grounding_synthetic import GAUGE, VALVE, World, hand_pose, render
+
+from telekit.errors import UserError
+from telekit.geometry.transforms import invert_transform, transform_points
+from telekit.geometry.camera import project_points
+from telekit.grounding.frames import upright_roll_rad, upright_view
+from telekit.grounding.sim_backend import SimGrounder, match_score
+from telekit.grounding.target import body_camera_seed, depth_consistent
+from telekit.grounding.trackers import TRACKERS
+
+
+@pytest.mark.parametrize("roll", [0.0, 0.4, -1.2, 2.5])
+def test_upright_view_is_a_rolled_pinhole_camera(roll):
+    world = World()
+    frame = render(world, "hand", hand_pose(roll_rad=roll), 0.0)
+    view = upright_view(frame)
+    assert view.roll_rad == pytest.approx(-roll if abs(roll) < np.pi else roll, abs=1e-6)
+    assert abs(upright_roll_rad(view.frame.world_T_camera)) < 1e-6
+    p_world = world.affordance_points_world_m(VALVE)[0]
+    uv_native = project_points(frame.intrinsics,
+                               transform_points(invert_transform(frame.world_T_camera), p_world))
+    uv_up = project_points(view.frame.intrinsics, transform_points(
+        invert_transform(view.frame.world_T_camera), p_world))
+    np.testing.assert_allclose(view.to_native_points(uv_up)[0], uv_native, atol=1e-6)
+    # the warped segmentation agrees with a render of the upright camera
+    direct = render(world, "hand", view.frame.world_T_camera, 0.0, view.frame.intrinsics)
+    agree = (direct.segmentation == view.frame.segmentation) | (view.frame.segmentation == -1)
+    assert agree.mean() > 0.97
+
+
+def test_sim_grounding_in_rolled_camera_maps_back_onto_object():
+    world = World()
+    frame = render(world, "hand", hand_pose(roll_rad=0.9), 0.0)
+    view = upright_view(frame)
+    det = SimGrounder(world).ground(view.frame, "the wheel valve")
+    pts = np.round(view.to_native_points(det.points_px)).astype(int)
+    assert all(frame.segmentation[v, u] == VALVE for u, v in pts)
+    box = view.to_native_box(det.bbox_px)
+    vs, us = np.nonzero(frame.segmentation == VALVE)
+    assert box[0] <= us.min() + 1 and box[2] >= us.max() - 1
+    assert det.latency_s == pytest.approx(2.2)
+
+
+def test_text_matching_is_honest_token_overlap():
+    assert match_score("Wheel valves", "wheel_valve", "red hand wheel valve") == 1.0
+    assert match_score("the gauge", "pressure_gauge", "round white pressure gauge") == 1.0
+    assert match_score("valve", "pressure_gauge", "round white pressure gauge") == 0.0
+    world = World()
+    frame = render(world, "hand", hand_pose(), 0.0)
+    assert "gauge" in SimGrounder(world).ground(frame, "pressure gauge").label
+
+
+def test_trackers_segment_points_and_registry():
+    world = World()
+    frame = render(world, "hand", hand_pose(), 0.0)
+    vs, us = np.nonzero(frame.segmentation == GAUGE)
+    point = np.array([us.mean(), vs.mean()])
+    for name in ("sim", "classic"):
+        mask = TRACKERS.make(name, "hand").segment_point(frame, point)
+        truth = frame.segmentation == GAUGE
+        assert (mask & truth).sum() / (mask | truth).sum() > 0.8, name
+    with pytest.raises(UserError, match="--checkpoint"):
+        TRACKERS.make("sam2", "hand")
+    with pytest.raises(UserError, match="sam2"):
+        TRACKERS.make("sam2", "hand", checkpoint="/models/sam2.1_hiera_tiny.pt")
+    with pytest.raises(UserError, match="unknown mask tracker"):
+        TRACKERS.make("xmem", "hand")
+
+
+def test_body_seed_box_from_extent_and_depth_check():
+    world = World()
+    frame = render(world, "hand", hand_pose(), 0.0)
+    centre = world.valve_centre
+    seed = body_camera_seed(frame, centre, 0.24)
+    z = seed.expected_depth_m
+    assert (seed.box_px[2] - seed.box_px[0]) == pytest.approx(1.2 * 0.24 * frame.intrinsics.fx / z)
+    truth = frame.segmentation == VALVE
+    assert depth_consistent(frame, truth, z, 0.1)[0]
+    assert not depth_consistent(frame, truth, z + 0.5, 0.1)[0]
+    assert "behind" in body_camera_seed(frame, np.array([-2.0, 0, 0.9]), 0.2) or \
+        "depth" in body_camera_seed(frame, np.array([-2.0, 0, 0.9]), 0.2)
+    assert "field of view" in body_camera_seed(frame, np.array([1.3, 2.5, 0.8]), 0.2)
