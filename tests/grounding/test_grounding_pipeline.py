@@ -4,12 +4,12 @@ import numpy as np
 import pytest
 from grounding_synthetic import BODY_POSES, OCCLUDER, VALVE, Box, World, frames, hand_pose, render
 
+from telekit.errors import UserError
 from telekit.grounding.detection import Detection
 from telekit.grounding.pipeline import GroundingPipeline, PipelineConfig, TrackingState
 from telekit.grounding.sim_backend import SimGrounder
 from telekit.grounding.target import mask_iou
 from telekit.grounding.trackers import TRACKERS
-from telekit.errors import UserError
 
 CAMERAS = ("hand", "frontleft", "frontright")
 PERIOD_S = 0.4  # 2.5 Hz masks

@@ -1,0 +1,109 @@
+"""``telekit ground``: open-vocabulary grounding of one image, or of the simulated hand camera."""
+
+from __future__ import annotations
+
+import json
+import logging
+from pathlib import Path
+
+import click
+from rich.console import Console
+from rich.table import Table
+
+from telekit.errors import UserError
+from telekit.grounding.detection import GROUNDERS
+from telekit.grounding.reply import COORD_MODES
+from telekit.grounding.trackers import TRACKERS
+
+__all__ = ["COMMANDS", "ground"]
+
+
+def _backend(name: str, base_url: str, model: str | None, api_key_env: str, coords: str,
+             timeout_s: float, retries: int, model_path: str | None):
+    if name == "openai":
+        return GROUNDERS.make("openai", base_url=base_url, model=model or "",
+                              api_key_env=api_key_env, coords=coords, timeout_s=timeout_s,
+                              retries=retries)
+    if name == "transformers":
+        return GROUNDERS.make("transformers", model_path=model_path, coords=coords)
+    if name == "sim":
+        raise UserError("--backend sim grounds the simulator's cameras: use --sim --scene NAME")
+    return GROUNDERS.make(name)
+
+
+@click.command("ground")
+@click.argument("image", required=False, type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--prompt", required=True, help="Free-text description of the target object.")
+@click.option("--backend", default="openai", show_default=True,
+              help=f"Grounding backend for IMAGE: {', '.join(GROUNDERS.names())}.")
+@click.option("--base-url", default="http://127.0.0.1:8000/v1", show_default=True,
+              help="OpenAI-compatible endpoint (URL; /chat/completions is appended).")
+@click.option("--model", default=None, help="Served model name (openai backend).")
+@click.option("--api-key-env", default="OPENAI_API_KEY", show_default=True,
+              help="Environment variable holding the API key (never printed).")
+@click.option("--coords", type=click.Choice(COORD_MODES), default="rel1000", show_default=True,
+              help="Reply coordinates: rel1000 = 0–1000 relative (Qwen3-VL), abs = pixels of "
+                   "the 28-px smart-resized input (Qwen2.5-VL).")
+@click.option("--timeout-s", type=float, default=30.0, show_default=True,
+              help="Per-request timeout (seconds).")
+@click.option("--retries", type=int, default=2, show_default=True,
+              help="Retries after a timeout, connection error, HTTP 429/5xx (count).")
+@click.option("--model-path", default=None, help="Local VLM folder (transformers backend).")
+@click.option("--sim", "use_sim", is_flag=True,
+              help="Ground on the simulated hand camera and track in all three cameras.")
+@click.option("--scene", default="valve", show_default=True, help="Simulator scene (--sim).")
+@click.option("--duration-s", type=float, default=4.0, show_default=True,
+              help="Simulated tracking time after lock (seconds, --sim).")
+@click.option("--tracker", default="sim", show_default=True,
+              help=f"Mask tracker for --sim: {', '.join(TRACKERS.names())}.")
+@click.option("--latency-s", type=float, default=2.2, show_default=True,
+              help="Simulated grounding latency (seconds of simulated time, --sim).")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
+@click.option("--annotate", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Write IMAGE with box, candidate points and affordance (PNG/JPEG path).")
+@click.option("-v", "--verbose", is_flag=True, help="Log state changes and retries.")
+def ground(image, prompt, backend, base_url, model, api_key_env, coords, timeout_s, retries,
+           model_path, use_sim, scene, duration_s, tracker, latency_s, as_json, annotate,
+           verbose) -> None:
+    """Ground PROMPT in IMAGE (pixels of the original image), or in the simulator (--sim)."""
+    from telekit.grounding import run
+
+    if verbose:
+        logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    console = Console()
+    if use_sim:
+        if image is not None:
+            raise UserError("give either IMAGE or --sim, not both")
+        report = run.run_sim_grounding(scene, prompt, duration_s, tracker, latency_s)
+        if as_json:
+            click.echo(json.dumps(report.to_dict()))
+        else:
+            table = Table(title=f"grounding {prompt!r} in scene {scene!r}")
+            table.add_column("field")
+            table.add_column("value")
+            for key, value in report.to_dict().items():
+                table.add_row(key, str(value))
+            console.print(table)
+        if report.grasp_p_world_m is None:
+            raise UserError(f"no grasp frame: {report.reason}")
+        return
+    if image is None:
+        raise UserError("give an IMAGE path or --sim")
+    rgb = run.load_rgb(image)
+    det, affordance = run.ground_image(rgb, prompt, _backend(
+        backend, base_url, model, api_key_env, coords, timeout_s, retries, model_path))
+    record = run.detection_dict(det, affordance)
+    if annotate is not None:
+        run.annotate(rgb, det, affordance, annotate)
+    if as_json:
+        click.echo(json.dumps(record))
+        return
+    table = Table(title=f"{prompt!r} in {image.name}")
+    table.add_column("field")
+    table.add_column("value")
+    for key, value in record.items():
+        table.add_row(key, str(value))
+    console.print(table)
+
+
+COMMANDS = [("", ground)]

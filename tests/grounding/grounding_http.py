@@ -1,0 +1,55 @@
+"""A loopback OpenAI-compatible chat-completions server for grounding tests."""
+
+import http.server
+import json
+import threading
+
+REPLY = '```json\n[{"bbox_2d": [250, 250, 750, 750], "label": "wheel valve", "score": 0.87, ' \
+        '"points_2d": [[500, 260], [500, 500]]}]\n```'
+
+
+class LoopbackServer:
+    """A loopback chat-completions endpoint answering from a script of (status, text)."""
+
+    def __init__(self, script):
+        self.script = list(script)
+        self.requests = []
+        owner = self
+
+        class Handler(http.server.BaseHTTPRequestHandler):
+            def do_POST(self):
+                length = int(self.headers["Content-Length"])
+                owner.requests.append((self.path, dict(self.headers),
+                                       json.loads(self.rfile.read(length))))
+                status, text, delay_event = owner.script.pop(0) if owner.script else (500, "", None)
+                if delay_event is not None:
+                    delay_event.wait(2.0)
+                body = json.dumps({"choices": [{"message": {"role": "assistant",
+                                                            "content": text}}]}).encode()
+                try:
+                    self.send_response(status)
+                    self.send_header("Content-Type", "application/json")
+                    self.send_header("Content-Length", str(len(body)))
+                    self.end_headers()
+                    self.wfile.write(body)
+                except (BrokenPipeError, ConnectionResetError):
+                    pass
+
+            def log_message(self, *args):
+                pass
+
+        self.httpd = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Handler)
+        self.thread = threading.Thread(target=self.httpd.serve_forever, daemon=True)
+
+    @property
+    def base_url(self):
+        return f"http://127.0.0.1:{self.httpd.server_address[1]}/v1"
+
+    def __enter__(self):
+        self.thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self.httpd.shutdown()
+        self.httpd.server_close()
+        self.thread.join(5.0)
