@@ -154,7 +154,6 @@ def camera_motion(previous: CameraFrame, current: CameraFrame) -> tuple[float, f
 
 @dataclass
 class _Call:
-    generation: int
     view: UprightView
     started_s: float
     future: Future | None = None
@@ -182,7 +181,6 @@ class GroundingPipeline:
         self.target_aabb_world: tuple[np.ndarray, np.ndarray] | None = None
         self._latch = GraspFrameLatch(config.latch)
         self._executor: ThreadPoolExecutor | None = None
-        self._generation = 0
         self._call: _Call | None = None
         self._previous_hand: CameraFrame | None = None
         self._clear_target()
@@ -198,7 +196,6 @@ class GroundingPipeline:
         if not prompt or not prompt.strip():
             raise UserError("grounding prompt is empty")
         self.prompt = prompt.strip()
-        self._generation += 1
         self._call = None
         self._clear_target()
         self._set_state(TrackingState.GROUNDING, f"grounding {self.prompt!r} requested")
@@ -211,7 +208,6 @@ class GroundingPipeline:
         return True
 
     def cancel(self) -> None:
-        self._generation += 1
         self._call = None
         self._clear_target()
         self._set_state(TrackingState.IDLE, "cancelled")
@@ -246,7 +242,8 @@ class GroundingPipeline:
         self.target_aabb_world = None
         self._latch.frame = None
         self._seeded: set[str] = set()
-        self._camera_reasons: dict[str, str] = {}
+        #: why each camera has no mask (gated, rejected, lost), for logs and UIs.
+        self.camera_reasons: dict[str, str] = {}
         self._p_affordance: np.ndarray | None = None
         self._approach = np.array([1.0, 0.0, 0.0])
         self._object_points: np.ndarray | None = None
@@ -292,7 +289,7 @@ class GroundingPipeline:
     def _start_call(self, hand: CameraFrame, now_s: float) -> None:
         view = upright_view(hand) if self.config.upright else UprightView(
             hand, hand, 0.0, np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]))
-        call = _Call(self._generation, view, now_s)
+        call = _Call(view, now_s)
         self.grounding_calls += 1
         if self.backend.simulated_latency_s is not None:
             try:
@@ -470,7 +467,7 @@ class GroundingPipeline:
                 result = self._step_body(frame)
             if not result.found:
                 self.masks.pop(name, None)
-                self._camera_reasons[name] = result.reason
+                self.camera_reasons[name] = result.reason
                 continue
             if name == hand_name:
                 if self._absorb_hand_mask(result):
@@ -484,6 +481,6 @@ class GroundingPipeline:
                             f"tracking in {', '.join(sorted(self.masks))}")
         elif frames:
             self._latch.set_frozen(True)
-            reasons = "; ".join(f"{n}: {self._camera_reasons.get(n, 'no mask')}"
+            reasons = "; ".join(f"{n}: {self.camera_reasons.get(n, 'no mask')}"
                                 for n in sorted(frames) if n in self.trackers)
             self._set_state(TrackingState.LOST, f"target lost ({reasons}); {{G}} frozen")

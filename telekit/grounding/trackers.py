@@ -365,9 +365,13 @@ class Sam2MaskTracker:
         self._seeded = False
 
     def segment_point(self, frame: CameraFrame, point_px: np.ndarray) -> np.ndarray | None:
-        self._image.set_image(frame.rgb)
-        masks, _, _ = self._image.predict(point_coords=np.asarray(point_px, float).reshape(1, 2),
-                                          point_labels=np.array([1]), multimask_output=False)
+        import torch
+
+        with torch.inference_mode():
+            self._image.set_image(frame.rgb)
+            point = np.asarray(point_px, float).reshape(1, 2)
+            masks, _, _ = self._image.predict(point_coords=point, point_labels=np.array([1]),
+                                              multimask_output=False)
         mask = masks[0] > 0.5
         return mask if mask.sum() >= self.min_pixels else None
 
@@ -379,19 +383,25 @@ class Sam2MaskTracker:
 
     def seed(self, frame: CameraFrame, point_px: np.ndarray,
              box_px: np.ndarray | None = None) -> TargetMask:
-        self._stream.load_first_frame(frame.rgb)
+        import torch
+
         prompt = {"points": np.asarray(point_px, np.float32).reshape(1, 2),
                   "labels": np.array([1], np.int32)}
         if box_px is not None:
             prompt["bbox"] = np.asarray(box_px, np.float32).reshape(2, 2)
-        _, _, logits = self._stream.add_new_prompt(frame_idx=0, obj_id=1, **prompt)
+        with torch.inference_mode():
+            self._stream.load_first_frame(frame.rgb)
+            _, _, logits = self._stream.add_new_prompt(frame_idx=0, obj_id=1, **prompt)
         self._seeded = True
         return self._result(frame, logits)
 
     def track(self, frame: CameraFrame) -> TargetMask:
         if not self._seeded:
             return TargetMask(self.camera, frame.stamp_s, None, frame, "not seeded")
-        _, logits = self._stream.track(frame.rgb)
+        import torch
+
+        with torch.inference_mode():
+            _, logits = self._stream.track(frame.rgb)
         return self._result(frame, logits)
 
     def reset(self) -> None:

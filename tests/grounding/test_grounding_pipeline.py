@@ -145,8 +145,8 @@ def test_body_camera_out_of_view_is_gated():
         pipe.update(fr, t)
     assert pipe.state == TrackingState.TRACKING
     assert "frontleft" not in pipe.masks and "frontright" in pipe.masks
-    assert "field of view" in pipe._camera_reasons["frontleft"] or \
-        "depth" in pipe._camera_reasons["frontleft"]
+    assert "field of view" in pipe.camera_reasons["frontleft"] or \
+        "depth" in pipe.camera_reasons["frontleft"]
 
 
 class _ThreadedBackend:
