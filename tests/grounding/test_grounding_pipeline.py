@@ -208,3 +208,36 @@ def test_config_from_dict_rejects_unknown_keys():
 def test_hand_pose_helper_is_optical():
     # sanity of the synthetic world: the hand camera looks along world +x
     assert hand_pose()[:3, 2] @ np.array([1.0, 0, 0]) > 0.9
+
+
+@pytest.mark.parametrize("tracker", ["sim", "classic"])
+def test_latency_compensation_seeds_on_object_after_camera_moved(tracker):
+    """The camera slides 0.3 m sideways while the (simulated 2.2 s) call is in flight: the
+    grounded point, back-projected then re-projected into the current frame, still lands on
+    the valve (the stale pixel would land on the panel)."""
+    world = World()
+    pipe = _pipeline(world, tracker)
+    pipe.request("wheel valve")
+    t, slide_start = 0.0, None
+    for _ in range(20):
+        moving = pipe.grounding_calls > 0
+        if moving and slide_start is None:
+            slide_start = t
+        offset = 0.0 if slide_start is None else min(0.3, 0.15 * (t - slide_start))
+        fr = {"hand": render(world, "hand", hand_pose(0.0) @ _shift(offset), t)}
+        pipe.update(fr, t)
+        if pipe.state == TrackingState.TRACKING:
+            break
+        t += PERIOD_S
+    assert pipe.state == TrackingState.TRACKING, pipe.reason
+    stale_px = np.round(pipe.last_grounding.affordance_px).astype(int)
+    assert fr["hand"].segmentation[stale_px[1], stale_px[0]] != VALVE
+    assert mask_iou(pipe.masks["hand"].mask, fr["hand"].segmentation == VALVE) > 0.8
+    true_grasp = world.affordance_points_world_m(VALVE)[0]
+    assert np.linalg.norm(pipe.grasp_frame_world.p_world_m - true_grasp) < 0.02
+
+
+def _shift(x_camera_m):
+    shift = np.eye(4)
+    shift[0, 3] = x_camera_m
+    return shift
