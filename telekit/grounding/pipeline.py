@@ -394,8 +394,10 @@ class GroundingPipeline:
         if not np.isfinite(uv).all():
             return TargetMask(hand.camera, hand.stamp_s, None, hand,
                               "grounded point is behind the camera")
-        self._seeded.add(hand.camera)
-        return self.trackers[hand.camera].seed(hand, uv, box)
+        result = self.trackers[hand.camera].seed(hand, uv, box)
+        if result.found:
+            self._seeded.add(hand.camera)
+        return result
 
     def _tolerance_m(self) -> float:
         return max(self.config.seed.depth_tol_m, 0.5 * self._extent_m)
