@@ -8,6 +8,7 @@ following frames, without a new grounding call.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -77,6 +78,8 @@ class MaskTracker(Protocol):
         """Forget the object."""
         ...
 
+
+_MIN_CHROMA_BRIGHTNESS = 30.0
 
 #: name → factory(**options) of mask trackers ("sim", "classic", "sam2").
 TRACKERS: Registry[MaskTracker] = Registry("mask tracker")
@@ -174,6 +177,11 @@ class ClassicTrackerConfig:
         min_appearance: least hue-saturation histogram correlation with the seed region.
         min_flow_points: fewer tracked flow points and the prediction falls back to
             reprojecting the object's last world points through the camera pose.
+        chroma_tol: growing also stops where the chromaticity (r, g)/(r+g+b) differs from
+            the seed pixel's by more than this (shading-invariant colour gate; 0 disables;
+            pixels darker than 30/765 are not gated).
+        max_seed_tries: predicted seeds tried in turn until one gives an acceptable region
+            (half from the flow, half from the pose prediction).
     """
 
     depth_step_m: float = 0.01
@@ -184,6 +192,8 @@ class ClassicTrackerConfig:
     depth_tol_m: float = 0.12
     min_appearance: float = 0.3
     min_flow_points: int = 6
+    chroma_tol: float = 0.06
+    max_seed_tries: int = 8
 
 
 def _hs_histogram(rgb: np.ndarray, mask: np.ndarray) -> np.ndarray:
@@ -221,9 +231,12 @@ class ClassicMaskTracker:
         self._area = 0
         self.lost = False
 
-    def _grow(self, frame: CameraFrame, seeds: np.ndarray, box: np.ndarray | None
-              ) -> np.ndarray | None:
-        """Depth-connected region around the first seed with a depth return."""
+    def _grow(self, frame: CameraFrame, seeds: np.ndarray, box: np.ndarray | None,
+              accept: Callable[[np.ndarray], str | None] | None = None
+              ) -> tuple[np.ndarray | None, str]:
+        """Depth-connected (and chromaticity-gated) region of the first seed whose region
+        ``accept`` passes (it returns a rejection reason or None). Returns (region, reason)."""
+        cfg = self.config
         depth = frame.depth_m.astype(np.float32)
         h, w = depth.shape
         blocked = np.ones((h + 2, w + 2), np.uint8)
@@ -231,27 +244,39 @@ class ClassicMaskTracker:
             blocked[1:-1, 1:-1] = 0
         else:
             x1, y1, x2, y2 = box
-            mx, my = self.config.roi_margin * (x2 - x1 + 1), self.config.roi_margin * (y2 - y1 + 1)
+            mx, my = cfg.roi_margin * (x2 - x1 + 1), cfg.roi_margin * (y2 - y1 + 1)
             x1, x2 = int(max(0, np.floor(x1 - mx))), int(min(w - 1, np.ceil(x2 + mx)))
             y1, y2 = int(max(0, np.floor(y1 - my))), int(min(h - 1, np.ceil(y2 + my)))
             blocked[y1 + 1: y2 + 2, x1 + 1: x2 + 2] = 0
         blocked[1:-1, 1:-1][depth <= 0] = 1
-        for seed in seeds:
+        rgb = frame.rgb.astype(np.float32)
+        brightness = rgb.sum(axis=-1)
+        chroma = rgb[..., :2] / np.maximum(brightness, 1.0)[..., None]
+        reason = "no seed with a depth return"
+        for seed in seeds[: cfg.max_seed_tries]:
             pixel = _pixel(frame, seed)
             if pixel is None or blocked[pixel[1] + 1, pixel[0] + 1]:
                 continue
-            step = self.config.depth_step_m + self.config.depth_step_rel * float(depth[pixel[1],
-                                                                                      pixel[0]])
+            u, v = pixel
+            step = cfg.depth_step_m + cfg.depth_step_rel * float(depth[v, u])
             fill = blocked.copy()
+            if cfg.chroma_tol > 0 and brightness[v, u] >= _MIN_CHROMA_BRIGHTNESS:
+                off = np.linalg.norm(chroma - chroma[v, u], axis=-1) > cfg.chroma_tol
+                fill[1:-1, 1:-1][off & (brightness >= _MIN_CHROMA_BRIGHTNESS)] = 1
             cv2.floodFill(depth, fill, pixel, 0, step, step,
                           4 | cv2.FLOODFILL_MASK_ONLY | (2 << 8))
             region = fill[1:-1, 1:-1] == 2
-            if region.sum() >= self.config.min_pixels:
-                return region
-        return None
+            if region.sum() < cfg.min_pixels:
+                reason = "region too small"
+                continue
+            rejection = accept(region) if accept is not None else None
+            if rejection is None:
+                return region, ""
+            reason = rejection
+        return None, reason
 
     def segment_point(self, frame: CameraFrame, point_px: np.ndarray) -> np.ndarray | None:
-        return self._grow(frame, np.asarray(point_px, float).reshape(1, 2), None)
+        return self._grow(frame, np.asarray(point_px, float).reshape(1, 2), None)[0]
 
     def _accept(self, frame: CameraFrame, region: np.ndarray) -> TargetMask:
         self._mask = region
@@ -269,9 +294,9 @@ class ClassicMaskTracker:
     def seed(self, frame: CameraFrame, point_px: np.ndarray,
              box_px: np.ndarray | None = None) -> TargetMask:
         self.reset()
-        region = self._grow(frame, np.asarray(point_px, float).reshape(1, 2), box_px)
+        region, reason = self._grow(frame, np.asarray(point_px, float).reshape(1, 2), box_px)
         if region is None:
-            return self._lose(frame, "no depth region at the seed")
+            return self._lose(frame, f"no region at the seed ({reason})")
         self._hist = _hs_histogram(frame.rgb, region)
         return self._accept(frame, region)
 
@@ -319,19 +344,24 @@ class ClassicMaskTracker:
         seeds, box, expected_z = pose
         flow = self._flow_prediction(frame)
         if flow is not None:
-            seeds, box = np.vstack([flow[0], seeds]), flow[1]
-        region = self._grow(frame, seeds, box)
+            half = max(1, self.config.max_seed_tries // 2)
+            seeds, box = np.vstack([flow[0][:half], seeds]), flow[1]
+
+        def accept(region: np.ndarray) -> str | None:
+            if region.sum() > self.config.max_area_growth * self._area:
+                return "region leaked (area jump)"
+            z = float(np.median(frame.depth_m[region]))
+            if abs(z - expected_z) > self.config.depth_tol_m:
+                return f"depth {z:.2f} m disagrees with expected {expected_z:.2f} m"
+            similarity = cv2.compareHist(self._hist, _hs_histogram(frame.rgb, region),
+                                         cv2.HISTCMP_CORREL)
+            if similarity < self.config.min_appearance:
+                return f"appearance changed (correlation {similarity:.2f})"
+            return None
+
+        region, reason = self._grow(frame, seeds, box, accept)
         if region is None:
-            return self._lose(frame, "no depth region at the prediction")
-        if region.sum() > self.config.max_area_growth * self._area:
-            return self._lose(frame, "region leaked (area jump)")
-        z = float(np.median(frame.depth_m[region]))
-        if abs(z - expected_z) > self.config.depth_tol_m:
-            return self._lose(frame, f"depth {z:.2f} m disagrees with expected {expected_z:.2f} m")
-        similarity = cv2.compareHist(self._hist, _hs_histogram(frame.rgb, region),
-                                     cv2.HISTCMP_CORREL)
-        if similarity < self.config.min_appearance:
-            return self._lose(frame, f"appearance changed (correlation {similarity:.2f})")
+            return self._lose(frame, reason)
         return self._accept(frame, region)
 
 
