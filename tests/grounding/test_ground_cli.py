@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 from grounding_http import REPLY, LoopbackServer
-from grounding_synthetic import VALVE, World, hand_pose, render
 from telekit.cli.main import cli
 
 from telekit.grounding.run import run_sim_grounding
+from telekit.grounding.synthetic import VALVE, World, hand_pose, render
 from telekit.robot.interface import ARM_JOINTS, JointState
 
 
@@ -91,7 +91,7 @@ class _FakeSimRobot:
         self.t += dt
 
     def capture(self, camera):
-        from grounding_synthetic import BODY_POSES, look_at
+        from telekit.grounding.synthetic import BODY_POSES, look_at
 
         if camera == "hand":
             yaw = self.q[ARM_JOINTS.index("arm_sh0")]

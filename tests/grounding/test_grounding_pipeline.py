@@ -2,12 +2,21 @@ import threading
 
 import numpy as np
 import pytest
-from grounding_synthetic import BODY_POSES, OCCLUDER, VALVE, Box, World, frames, hand_pose, render
 
 from telekit.errors import UserError
 from telekit.grounding.detection import Detection
 from telekit.grounding.pipeline import GroundingPipeline, PipelineConfig, TrackingState
 from telekit.grounding.sim_backend import SimGrounder
+from telekit.grounding.synthetic import (
+    BODY_POSES,
+    OCCLUDER,
+    VALVE,
+    Box,
+    World,
+    frames,
+    hand_pose,
+    render,
+)
 from telekit.grounding.target import mask_iou
 from telekit.grounding.trackers import TRACKERS
 

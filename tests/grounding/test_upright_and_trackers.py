@@ -1,12 +1,12 @@
 import numpy as np
 import pytest
-from grounding_synthetic import GAUGE, VALVE, World, hand_pose, render
 
 from telekit.errors import UserError
 from telekit.geometry.camera import project_points
 from telekit.geometry.transforms import invert_transform, transform_points
 from telekit.grounding.frames import upright_roll_rad, upright_view
 from telekit.grounding.sim_backend import SimGrounder, match_score
+from telekit.grounding.synthetic import GAUGE, VALVE, World, hand_pose, render
 from telekit.grounding.target import body_camera_seed, depth_consistent
 from telekit.grounding.trackers import TRACKERS
 

@@ -1,5 +1,10 @@
-"""A tiny ray-cast world for grounding tests: a panel, a red wheel valve (disc), a gauge
-(sphere), a pipe (box) and an optional occluder, seen by pinhole cameras as CameraFrames."""
+"""A tiny analytic world for grounding tests and benchmarks, without the simulator.
+
+A blue panel, a red wheel valve (disc, radius 0.12 m), a white gauge (sphere), a grey pipe
+(box) and an optional occluder, ray-cast in numpy into :class:`CameraFrame` s (rgb with a
+checker texture for optical flow, depth along the optical axis, segmentation with catalog
+ids). :class:`World` satisfies the :class:`telekit.sim.catalog.SceneCatalog` protocol.
+"""
 
 from __future__ import annotations
 
@@ -11,6 +16,9 @@ from telekit.geometry.camera import PinholeIntrinsics
 from telekit.geometry.transforms import make_transform
 from telekit.robot.interface import CameraFrame
 from telekit.sim.catalog import SceneObjectInfo
+
+__all__ = ["VALVE", "GAUGE", "PIPE", "PANEL", "OCCLUDER", "Disc", "Sphere", "Box", "World",
+           "look_at", "render", "hand_pose", "BODY_POSES", "frames"]
 
 VALVE, GAUGE, PIPE, PANEL, OCCLUDER = 1, 2, 3, 4, 5
 
@@ -42,7 +50,8 @@ class Box:
 
 @dataclass
 class World:
-    """The scene and its catalog (the SceneCatalog protocol)."""
+    """The scene and its catalog (the SceneCatalog protocol); move the valve or place an
+    occluder by assigning the fields."""
 
     valve_centre: np.ndarray = field(default_factory=lambda: np.array([1.30, 0.0, 0.80]))
     occluder: Box | None = None
@@ -93,6 +102,7 @@ def look_at(eye, target, up=(0.0, 0.0, 1.0), roll_rad=0.0):
 
 def render(world: World, camera: str, world_T_camera: np.ndarray, stamp_s: float,
            intrinsics: PinholeIntrinsics | None = None) -> CameraFrame:
+    """Ray-cast the world (default camera: 160×120, 60° vertical field of view)."""
     k = intrinsics or PinholeIntrinsics.from_fov(160, 120, 60.0)
     us, vs = np.meshgrid(np.arange(k.width), np.arange(k.height))
     rays_cam = np.stack([(us - k.cx) / k.fx, (vs - k.cy) / k.fy, np.ones_like(us, float)], -1)
@@ -138,6 +148,7 @@ def render(world: World, camera: str, world_T_camera: np.ndarray, stamp_s: float
 
 
 def hand_pose(t_s: float = 0.0, sway_m_s: float = 0.0, roll_rad: float = 0.0):
+    """Hand camera 0.75 m before the valve, sliding sideways at ``sway_m_s``, rolled."""
     eye = np.array([0.55, -0.05 + sway_m_s * t_s, 0.95])
     return look_at(eye, eye + np.array([1.0, 0.0, -0.2]), roll_rad=roll_rad)
 
@@ -148,8 +159,10 @@ BODY_POSES = {
 }
 
 
-def frames(world: World, t_s: float, sway_m_s: float = 0.0, roll_rad: float = 0.0):
-    out = {"hand": render(world, "hand", hand_pose(t_s, sway_m_s, roll_rad), t_s)}
+def frames(world: World, t_s: float, sway_m_s: float = 0.0, roll_rad: float = 0.0,
+           intrinsics: PinholeIntrinsics | None = None) -> dict[str, CameraFrame]:
+    """Frames of the hand and the two body cameras at time ``t_s``."""
+    out = {"hand": render(world, "hand", hand_pose(t_s, sway_m_s, roll_rad), t_s, intrinsics)}
     for name, pose in BODY_POSES.items():
-        out[name] = render(world, name, pose, t_s)
+        out[name] = render(world, name, pose, t_s, intrinsics)
     return out
