@@ -15,7 +15,7 @@ from telekit.grounding.detection import GROUNDERS
 from telekit.grounding.reply import COORD_MODES
 from telekit.grounding.trackers import TRACKERS
 
-__all__ = ["COMMANDS", "ground"]
+__all__ = ["COMMANDS", "ground", "bench_grounding"]
 
 
 def _backend(name: str, base_url: str, model: str | None, api_key_env: str, coords: str,
@@ -106,4 +106,33 @@ def ground(image, prompt, backend, base_url, model, api_key_env, coords, timeout
     console.print(table)
 
 
-COMMANDS = [("", ground)]
+@click.command("grounding")
+@click.option("--width", type=int, default=640, show_default=True, help="Image width (pixels).")
+@click.option("--height", type=int, default=480, show_default=True, help="Image height (pixels).")
+@click.option("--frames", "n_frames", type=int, default=20, show_default=True,
+              help="Frames the trackers follow (count).")
+@click.option("--repeats", type=int, default=30, show_default=True,
+              help="Repetitions of the warp and parse timings (count).")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
+def bench_grounding(width, height, n_frames, repeats, as_json) -> None:
+    """Mask trackers (vs OpenCV CSRT), upright warp and reply parsing: median/p95 in ms."""
+    from telekit.grounding.bench import run_grounding_bench
+
+    if width < 32 or height < 32 or n_frames < 2 or repeats < 1:
+        raise UserError("--width/--height must be ≥ 32 px, --frames ≥ 2, --repeats ≥ 1")
+    result = run_grounding_bench(width, height, n_frames, repeats)
+    if as_json:
+        click.echo(json.dumps(result))
+        return
+    table = Table(title=f"grounding bench (OpenCV threads: {result['threads']['opencv']})")
+    for column in ("operation", "median ms", "p95 ms", "runs", "mask IoU", "box IoU", "lost"):
+        table.add_column(column)
+    for row in result["rows"]:
+        table.add_row(row["name"], f"{row['median_ms']:.2f}", f"{row['p95_ms']:.2f}",
+                      str(row["runs"]), *("" if row[key] is None else str(row[key])
+                                          for key in ("mean_mask_iou", "mean_box_iou",
+                                                      "frames_lost")))
+    Console().print(table)
+
+
+COMMANDS = [("", ground), ("bench", bench_grounding)]

@@ -121,3 +121,14 @@ def test_ground_sim_valve_scene_cli():
     assert result.exit_code == 0, result.output
     report = json.loads(result.output)
     assert report["state"] == "tracking" and report["grasp_error_m"] < 0.02
+
+
+def test_bench_grounding_small_json():
+    result = CliRunner().invoke(cli, ["bench", "grounding", "--width", "96", "--height", "72",
+                                      "--frames", "4", "--repeats", "2", "--json"])
+    assert result.exit_code == 0, result.output
+    rows = {row["name"].split(" (")[0]: row for row in json.loads(result.output)["rows"]}
+    assert rows["tracker classic"]["frames_lost"] == 0
+    assert "peer: OpenCV CSRT box tracker" in rows
+    bad = CliRunner().invoke(cli, ["bench", "grounding", "--frames", "1"])
+    assert bad.exit_code != 0 and "Traceback" not in bad.output
