@@ -152,6 +152,16 @@ def camera_motion(previous: CameraFrame, current: CameraFrame) -> tuple[float, f
     return float(dp / dt), float(angle / dt)
 
 
+def _outcome(fn) -> tuple[Detection | None, GroundingError | None]:
+    """(result, None) or (None, error); a backend bug must not kill the teleop loop."""
+    try:
+        return fn(), None
+    except GroundingError as exc:
+        return None, exc
+    except Exception as exc:
+        return None, GroundingError(f"{type(exc).__name__}: {exc}")
+
+
 @dataclass
 class _Call:
     view: UprightView
@@ -292,10 +302,8 @@ class GroundingPipeline:
         call = _Call(view, now_s)
         self.grounding_calls += 1
         if self.backend.simulated_latency_s is not None:
-            try:
-                call.result = self.backend.ground(view.frame, self.prompt)
-            except GroundingError as exc:
-                call.error = exc
+            call.result, call.error = _outcome(lambda: self.backend.ground(view.frame,
+                                                                           self.prompt))
             call.release_s = now_s + self.backend.simulated_latency_s
         else:
             if self._executor is None:
@@ -311,12 +319,7 @@ class GroundingPipeline:
         if call.future is not None:
             if not call.future.done():
                 return False
-            try:
-                call.result = call.future.result()
-            except GroundingError as exc:
-                call.error = exc
-            except Exception as exc:  # a backend bug must not kill the teleop loop
-                call.error = GroundingError(f"{type(exc).__name__}: {exc}")
+            call.result, call.error = _outcome(call.future.result)
             call.future = None
             return True
         return now_s >= call.release_s
@@ -341,9 +344,9 @@ class GroundingPipeline:
         if call.error is not None:
             self._fail(f"grounding failed: {call.error}")
             return
-        self._accept_detection(call, now_s)
+        self._accept_detection(call)
 
-    def _accept_detection(self, call: _Call, now_s: float) -> None:
+    def _accept_detection(self, call: _Call) -> None:
         view, det = call.view, call.result
         native = view.native
         k = native.intrinsics
@@ -384,7 +387,7 @@ class GroundingPipeline:
     def _seed_hand(self, hand: CameraFrame) -> TargetMask:
         """Latency compensation: re-project the grounded world point (and the object's world
         points for the box) into the current hand frame before seeding."""
-        uv, z = reproject_world(hand, self._p_affordance)
+        uv, _ = reproject_world(hand, self._p_affordance)
         box = None
         if self._object_points is not None and len(self._object_points):
             uv_obj, z_obj = reproject_world(hand, self._object_points)
