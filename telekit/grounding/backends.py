@@ -117,7 +117,7 @@ class OpenAIGrounderConfig:
 
 
 class _Retryable(Exception):
-    pass
+    """A failure worth another attempt (timeout, connection error, HTTP 429/5xx)."""
 
 
 class OpenAIGrounder:

@@ -36,6 +36,7 @@ MAX_PIXELS = 16384 * 28 * 28
 _BOX_KEYS = ("bbox_2d", "bbox", "box_2d", "box")
 _POINT_KEYS = ("point_2d", "points_2d", "point", "points", "grasp_points", "affordance_points")
 _SCORE_KEYS = ("score", "confidence", "conf")
+_TRAILING_COMMA = re.compile(r",\s*([\]}])")
 _FENCE = re.compile(r"```(?:json|JSON)?\s*\n?(.*?)(?:```|\Z)", re.DOTALL)
 
 
@@ -115,16 +116,17 @@ def _repair_truncated(body: str) -> str:
 
 
 def extract_json(text: str) -> object:
-    """The JSON value of a reply: fenced or bare, repaired if cut off mid-list."""
+    """The JSON value of a reply: fenced or bare, trailing commas dropped, repaired if cut
+    off mid-list."""
     if not text or not text.strip():
         raise GroundingError("empty reply from the grounding model")
-    body = _json_region(text.strip()).rstrip()
+    body = _TRAILING_COMMA.sub(r"\1", _json_region(text.strip()).rstrip())
     try:
         return json.loads(body)
     except json.JSONDecodeError:
-        pass
+        body = _repair_truncated(body)
     try:
-        return json.loads(_repair_truncated(body))
+        return json.loads(body)
     except json.JSONDecodeError as exc:
         raise GroundingError(f"reply is not valid JSON ({exc.msg}): {text[:200]!r}") from None
 

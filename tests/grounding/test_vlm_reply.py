@@ -48,6 +48,7 @@ def test_truncated_object_and_trailing_text():
     value = extract_json('{"bbox_2d": [1, 2, 3, 4], "label": "x", "points_2d": [[1, 2], [3,')
     assert value["bbox_2d"] == [1, 2, 3, 4] and value["points_2d"] == [[1, 2]]
     assert extract_json('[{"point_2d": [1, 2]}] I found one valve.') == [{"point_2d": [1, 2]}]
+    assert extract_json('[{"point_2d": [1, 2],},\n]') == [{"point_2d": [1, 2]}]
 
 
 def test_smart_resize_rule():
