@@ -12,18 +12,19 @@ from rich.table import Table
 
 from telekit.errors import UserError
 from telekit.grounding.detection import GROUNDERS
-from telekit.grounding.reply import COORD_MODES
+from telekit.grounding.reply import COORD_MODES, MAX_PIXELS, MIN_PIXELS
 from telekit.grounding.trackers import TRACKERS
 
 __all__ = ["COMMANDS", "ground", "bench_grounding"]
 
 
 def _backend(name: str, base_url: str, model: str | None, api_key_env: str, coords: str,
-             timeout_s: float, retries: int, model_path: str | None):
+             timeout_s: float, retries: int, model_path: str | None, min_pixels: int,
+             max_pixels: int):
     if name == "openai":
         return GROUNDERS.make("openai", base_url=base_url, model=model or "",
                               api_key_env=api_key_env, coords=coords, timeout_s=timeout_s,
-                              retries=retries)
+                              retries=retries, min_pixels=min_pixels, max_pixels=max_pixels)
     if name == "transformers":
         return GROUNDERS.make("transformers", model_path=model_path, coords=coords)
     if name == "sim":
@@ -44,6 +45,10 @@ def _backend(name: str, base_url: str, model: str | None, api_key_env: str, coor
 @click.option("--coords", type=click.Choice(COORD_MODES), default="rel1000", show_default=True,
               help="Reply coordinates: rel1000 = 0–1000 relative (Qwen3-VL), abs = pixels of "
                    "the 28-px smart-resized input (Qwen2.5-VL).")
+@click.option("--min-pixels", type=int, default=MIN_PIXELS, show_default=True,
+              help="Server's smallest resized input (pixels; --coords abs only).")
+@click.option("--max-pixels", type=int, default=MAX_PIXELS, show_default=True,
+              help="Server's largest resized input (pixels; --coords abs only).")
 @click.option("--timeout-s", type=float, default=30.0, show_default=True,
               help="Per-request timeout (seconds).")
 @click.option("--retries", type=int, default=2, show_default=True,
@@ -62,9 +67,9 @@ def _backend(name: str, base_url: str, model: str | None, api_key_env: str, coor
 @click.option("--annotate", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Write IMAGE with box, candidate points and affordance (PNG/JPEG path).")
 @click.option("-v", "--verbose", is_flag=True, help="Log state changes and retries.")
-def ground(image, prompt, backend, base_url, model, api_key_env, coords, timeout_s, retries,
-           model_path, use_sim, scene, duration_s, tracker, latency_s, as_json, annotate,
-           verbose) -> None:
+def ground(image, prompt, backend, base_url, model, api_key_env, coords, min_pixels, max_pixels,
+           timeout_s, retries, model_path, use_sim, scene, duration_s, tracker, latency_s,
+           as_json, annotate, verbose) -> None:
     """Ground PROMPT in IMAGE (pixels of the original image), or in the simulator (--sim)."""
     from telekit.grounding import run
 
@@ -91,7 +96,8 @@ def ground(image, prompt, backend, base_url, model, api_key_env, coords, timeout
         raise UserError("give an IMAGE path or --sim")
     rgb = run.load_rgb(image)
     det, affordance = run.ground_image(rgb, prompt, _backend(
-        backend, base_url, model, api_key_env, coords, timeout_s, retries, model_path))
+        backend, base_url, model, api_key_env, coords, timeout_s, retries, model_path,
+        min_pixels, max_pixels))
     record = run.detection_dict(det, affordance)
     if annotate is not None:
         run.annotate(rgb, det, affordance, annotate)
