@@ -250,3 +250,18 @@ def _shift(x_camera_m):
     shift = np.eye(4)
     shift[0, 3] = x_camera_m
     return shift
+
+
+def test_state_changes_are_logged_and_cancel_goes_idle(caplog):
+    world = World()
+    pipe = _pipeline(world, "sim")
+    with caplog.at_level("INFO", logger="telekit.grounding.pipeline"):
+        pipe.request("wheel valve")
+        _run(pipe, world, 0.0, 10)
+        pipe.cancel()
+    text = caplog.text
+    for change in ("idle → grounding", "grounding → initialising", "initialising → tracking",
+                   "tracking → idle"):
+        assert change in text
+    assert pipe.state == TrackingState.IDLE and pipe.grasp_frame_world is None
+    assert pipe.masks == {} and pipe.target_aabb_world is None
