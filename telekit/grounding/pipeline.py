@@ -19,6 +19,7 @@ from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field, fields
 from enum import Enum
 
+import cv2
 import numpy as np
 
 from telekit.errors import UserError
@@ -30,6 +31,7 @@ from telekit.grounding.target import (
     backproject_world,
     body_camera_seed,
     depth_consistent,
+    estimate_translation_m,
     object_centre_world,
     pixel_depth_m,
     reproject_world,
@@ -43,6 +45,11 @@ __all__ = ["TrackingState", "PipelineConfig", "GroundingStatus", "GroundingResul
            "GroundingPipeline", "camera_motion"]
 
 LOG = logging.getLogger(__name__)
+
+#: size cap of the object's reference surface (world points) used to measure its motion.
+MAX_REFERENCE_POINTS = 3000
+#: fraction of re-projected reference points inside the mask that means "not moved".
+STATIC_SILHOUETTE_FRACTION = 0.8
 
 
 class TrackingState(str, Enum):
@@ -259,7 +266,7 @@ class GroundingPipeline:
         self._object_points: np.ndarray | None = None
         self._p_object: np.ndarray | None = None
         self._extent_m = 0.1
-        self._offset = np.zeros(3)
+        self._reference_points: np.ndarray | None = None
         self._lock_count = 0
         self._state_since_s: float | None = None
 
@@ -432,7 +439,7 @@ class GroundingPipeline:
         self._absorb_hand_mask(result)
         if self._lock_count < self.config.lock_frames:
             return
-        self._offset = self._p_affordance - self._p_object
+        self._reference_points = mask_points_world(result.frame, result.mask, 500)
         self._latch.latch(grasp_frame_pose(self._p_affordance, self._approach), now_s)
         self._set_state(TrackingState.TRACKING, "hand tracker locked; {G} latched")
 
@@ -446,6 +453,38 @@ class GroundingPipeline:
         self._p_object, self._extent_m = centre
         self.target_aabb_world = aabb
         return True
+
+    def _measure_grasp_point(self, mask: TargetMask, now_s: float) -> None:
+        """Feed the latch one measurement of the affordance point from a hand mask.
+
+        Silhouette test first: the object's reference surface points (world, from lock),
+        re-projected through the current camera, fall inside the current mask wherever the
+        camera is if the object has not moved (self-occluded points too). If ≥
+        ``STATIC_SILHOUETTE_FRACTION`` do, the measurement is {G} itself (and the newly seen
+        surface joins the reference); otherwise the translation since lock is estimated
+        (``estimate_translation_m``) and the measurement is p_aff + t.
+        """
+        frame = mask.frame
+        t_latched = self._latch.frame.p_world_m - self._p_affordance
+        uv, z = reproject_world(frame, self._reference_points + t_latched)
+        k = frame.intrinsics
+        visible = (np.isfinite(uv).all(axis=1) & (z > 0) & (uv[:, 0] >= 0)
+                   & (uv[:, 0] <= k.width - 1) & (uv[:, 1] >= 0) & (uv[:, 1] <= k.height - 1))
+        if visible.sum() < 10:
+            return
+        near_mask = cv2.dilate(mask.mask.astype(np.uint8), np.ones((5, 5), np.uint8))
+        pixels = np.round(uv[visible]).astype(int)
+        inside = near_mask[pixels[:, 1], pixels[:, 0]].astype(bool).mean()
+        current = mask_points_world(frame, mask.mask, 500)
+        if inside >= STATIC_SILHOUETTE_FRACTION:
+            self._latch.update(self._latch.frame.p_world_m, now_s)
+            merged = np.vstack([self._reference_points, current - t_latched])
+            step = int(np.ceil(len(merged) / MAX_REFERENCE_POINTS))
+            self._reference_points = merged[::step] if step > 1 else merged
+            return
+        t = estimate_translation_m(self._reference_points, current)
+        if t is not None:
+            self._latch.update(self._p_affordance + t, now_s)
 
     def _step_body(self, frame: CameraFrame) -> TargetMask:
         tracker = self.trackers[frame.camera]
@@ -476,7 +515,7 @@ class GroundingPipeline:
                 continue
             if name == hand_name:
                 if self._absorb_hand_mask(result):
-                    self._latch.update(self._p_object + self._offset, now_s)
+                    self._measure_grasp_point(result, now_s)
             else:
                 self.masks[name] = result
         if self.masks:

@@ -13,6 +13,7 @@ from telekit.errors import UserError
 from telekit.grounding.detection import GROUNDERS, Detection, GroundingBackend, box_centre_px
 from telekit.grounding.frames import frame_from_image
 from telekit.grounding.pipeline import GroundingPipeline, PipelineConfig, TrackingState
+from telekit.grounding.target import mask_iou
 from telekit.grounding.trackers import TRACKERS
 from telekit.robot.interface import ARM_JOINTS, CAMERA_NAMES
 
@@ -84,7 +85,8 @@ def annotate(rgb: np.ndarray, det: Detection, affordance_px: np.ndarray | None, 
 
 @dataclass(frozen=True)
 class SimGroundingReport:
-    """Outcome of :func:`run_sim_grounding` (positions in world metres)."""
+    """Outcome of :func:`run_sim_grounding` (positions in world metres; mask IoU against the
+    simulator's segmentation of the grounded object)."""
 
     scene: str
     prompt: str
@@ -97,6 +99,7 @@ class SimGroundingReport:
     object_p_world_m: list | None
     object_error_m: float | None
     masks_per_camera: dict
+    mean_mask_iou_per_camera: dict
     grounding_calls: int
     sim_time_s: float
 
@@ -138,6 +141,7 @@ def run_sim_grounding(scene: str, prompt: str, duration_s: float = 4.0, tracker:
     pipe.request(prompt)
     q0 = np.asarray(robot.joint_state().position_rad, float)
     counts = dict.fromkeys(CAMERA_NAMES, 0)
+    ious: dict[str, list[float]] = {c: [] for c in CAMERA_NAMES}
     steps_per_mask = max(1, int(round(mask_period_s / dt_s)))
     limit_s = latency_s + config.grounding_timeout_s + config.init_timeout_s + duration_s
     start_s = robot.now_s()
@@ -147,8 +151,12 @@ def run_sim_grounding(scene: str, prompt: str, duration_s: float = 4.0, tracker:
         now = robot.now_s()
         if step % steps_per_mask == 0:
             status = pipe.update({c: robot.capture(c) for c in CAMERA_NAMES}, now)
+            object_id = _grounded_object_id(pipe)
             for camera in status.cameras_tracking:
                 counts[camera] += 1
+                mask = pipe.masks[camera]
+                if object_id is not None and mask.frame.segmentation is not None:
+                    ious[camera].append(mask_iou(mask.mask, mask.frame.segmentation == object_id))
             if status.state in (TrackingState.FAILED, TrackingState.IDLE):
                 break
             if tracking_since is None and status.state == TrackingState.TRACKING:
@@ -182,5 +190,8 @@ def run_sim_grounding(scene: str, prompt: str, duration_s: float = 4.0, tracker:
         object_p_world_m=_round(object_p, 4),
         object_error_m=None if g is None or object_p is None
         else round(float(np.linalg.norm(g.p_world_m - object_p)), 4),
-        masks_per_camera=counts, grounding_calls=pipe.grounding_calls,
+        masks_per_camera=counts,
+        mean_mask_iou_per_camera={c: round(float(np.mean(v)), 3) if v else None
+                                  for c, v in ious.items()},
+        grounding_calls=pipe.grounding_calls,
         sim_time_s=round(robot.now_s() - start_s, 3))

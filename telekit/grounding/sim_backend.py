@@ -50,7 +50,8 @@ class SimGrounderConfig:
         min_visible_px: fewer visible pixels than this and an object is not seen.
         max_points: candidate points returned.
         affordance_depth_tol_m: a projected affordance point counts as visible when the
-            measured depth there is within this of its own depth.
+            measured depth there is within this of its own depth (or the object's own pixels
+            are there).
     """
 
     latency_s: float = 2.2
@@ -79,8 +80,10 @@ class SimGrounder:
 
     def _visible_affordances(self, frame: CameraFrame, object_id: int, mask: np.ndarray
                              ) -> np.ndarray:
-        """Projected affordance points with a matching depth return, each snapped to the
-        nearest pixel of the object's mask (a pointing model points *on* the object)."""
+        """Projected affordance points that the camera sees: a matching depth return, or the
+        object itself at that pixel (a point inside the object, e.g. a handle seen through
+        its surface); each snapped to the nearest pixel of the object's mask (a pointing
+        model points *on* the object)."""
         points_world = np.asarray(self.catalog.affordance_points_world_m(object_id), float)
         if points_world.size == 0:
             return np.zeros((0, 2))
@@ -92,8 +95,10 @@ class SimGrounder:
             if not (np.isfinite(u) and 0 <= u <= k.width - 1 and 0 <= v <= k.height - 1):
                 continue
             iu, iv = int(round(u)), int(round(v))
-            d = frame.depth_m[max(iv - 1, 0): iv + 2, max(iu - 1, 0): iu + 2]
-            if np.any(np.abs(d - z) < self.config.affordance_depth_tol_m):
+            window = (slice(max(iv - 1, 0), iv + 2), slice(max(iu - 1, 0), iu + 2))
+            depth_match = np.abs(frame.depth_m[window] - z) < self.config.affordance_depth_tol_m
+            on_object = frame.segmentation[window] == object_id
+            if depth_match.any() or on_object.any():
                 keep.append(_nearest_mask_pixel(mask, u, v))
         return np.array(keep, dtype=float).reshape(-1, 2)
 

@@ -7,6 +7,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from telekit.geometry.camera import deproject_pixels, project_points
 from telekit.geometry.transforms import invert_transform, transform_points
@@ -26,6 +27,7 @@ __all__ = [
     "body_camera_seed",
     "depth_consistent",
     "object_centre_world",
+    "estimate_translation_m",
     "target_aabb_world",
 ]
 
@@ -72,20 +74,18 @@ def select_affordance(points_px: np.ndarray, bbox_px: np.ndarray | None, shape: 
 
 
 def pixel_depth_m(frame: CameraFrame, point_px: np.ndarray, mask: np.ndarray | None,
-                  radius_px: int = 4) -> float | None:
-    """Depth at a pixel: its own return if valid (and on the mask), else the median of valid
-    mask pixels within ``radius_px``, else of the whole mask; None without any return."""
+                  radii_px: tuple[int, ...] = (2, 6)) -> float | None:
+    """Robust depth at a pixel: the median of valid (mask) depths within the smallest radius
+    that has any, else of the whole mask; None without any return."""
     h, w = frame.depth_m.shape
     u, v = (int(round(c)) for c in point_px)
     u, v = min(max(u, 0), w - 1), min(max(v, 0), h - 1)
     valid = frame.depth_m > 0
     if mask is not None:
         valid = valid & mask
-    if valid[v, u]:
-        return float(frame.depth_m[v, u])
-    window = (slice(max(v - radius_px, 0), v + radius_px + 1),
-              slice(max(u - radius_px, 0), u + radius_px + 1))
-    for region in (window, (slice(None), slice(None))):
+    windows = [(slice(max(v - r, 0), v + r + 1), slice(max(u - r, 0), u + r + 1))
+               for r in radii_px]
+    for region in (*windows, (slice(None), slice(None))):
         depths = frame.depth_m[region][valid[region]]
         if depths.size:
             return float(np.median(depths))
@@ -136,7 +136,13 @@ class SeedPrompt:
 def body_camera_seed(frame: CameraFrame, p_obj_world_m: np.ndarray, extent_m: float,
                      config: SeedConfig = SeedConfig()) -> SeedPrompt | str:
     """Seed a body camera by reprojecting the object position; a reason string when gated out
-    (behind the camera, out of depth range or outside the field of view)."""
+    (behind the camera, out of depth range, outside the field of view, or no pixel of the
+    seed box at the expected depth).
+
+    The positive point is the box pixel nearest the projection whose measured depth is within
+    max(depth_tol_m, extent/2) of Z: the projected centre itself may fall through a gap of
+    the object (between a wheel's spokes) onto the wall behind it.
+    """
     uv, z = reproject_world(frame, p_obj_world_m)
     z = float(z)
     if not np.isfinite(uv).all() or not config.min_depth_m <= z <= config.max_depth_m:
@@ -148,7 +154,14 @@ def body_camera_seed(frame: CameraFrame, p_obj_world_m: np.ndarray, extent_m: fl
     half_v = 0.5 * config.box_scale * extent_m * k.fy / z
     box = np.array([uv[0] - half_u, uv[1] - half_v, uv[0] + half_u, uv[1] + half_v])
     box = np.clip(box, 0.0, [k.width - 1, k.height - 1, k.width - 1, k.height - 1])
-    return SeedPrompt(uv, box, z)
+    x1, y1, x2, y2 = (int(round(c)) for c in box)
+    window = frame.depth_m[y1: y2 + 1, x1: x2 + 1]
+    tolerance = max(config.depth_tol_m, 0.5 * extent_m)
+    vs, us = np.nonzero((window > 0) & (np.abs(window - z) <= tolerance))
+    if len(us) == 0:
+        return f"no pixel near the projection at the expected depth {z:.2f} m (occluded?)"
+    i = int(np.argmin((us + x1 - uv[0]) ** 2 + (vs + y1 - uv[1]) ** 2))
+    return SeedPrompt(np.array([us[i] + x1, vs[i] + y1], dtype=float), box, z)
 
 
 def depth_consistent(frame: CameraFrame, mask: np.ndarray, expected_depth_m: float,
@@ -169,6 +182,40 @@ def object_centre_world(frame: CameraFrame, mask: np.ndarray
         return None
     lo, hi = np.percentile(points, [5, 95], axis=0)
     return np.median(points, axis=0), float(np.max(hi - lo))
+
+
+def estimate_translation_m(reference_world_m: np.ndarray, current_world_m: np.ndarray,
+                           inlier_m: float = 0.03, iterations: int = 8) -> np.ndarray | None:
+    """Translation t with ``current ≈ reference + t``: translation-only ICP (median of inlier
+    nearest-neighbour residuals) started from 0 and from the difference of medians; the
+    start ending with more inliers wins.
+
+    Viewpoint-robust where the median of the visible surface is not: a static object seen
+    from elsewhere shows other surfaces, but those overlapping the reference pull t to 0.
+    None when fewer than 10 points match.
+    """
+    if len(reference_world_m) < 10 or len(current_world_m) < 10:
+        return None
+    tree = cKDTree(reference_world_m)
+    best, best_inliers = None, 0
+    # start from "not moved" (the usual case) and from the difference of medians (a move)
+    for t in (np.zeros(3),
+              np.median(current_world_m, axis=0) - np.median(reference_world_m, axis=0)):
+        for _ in range(iterations):
+            distance, index = tree.query(current_world_m - t)
+            inliers = distance < inlier_m
+            if inliers.sum() < 10:
+                break
+            t_next = np.median(current_world_m[inliers] - reference_world_m[index[inliers]],
+                               axis=0)
+            converged = np.linalg.norm(t_next - t) < 1e-4
+            t = t_next
+            if converged:
+                break
+        count = int((tree.query(current_world_m - t)[0] < inlier_m).sum())
+        if count >= 10 and count > best_inliers:
+            best, best_inliers = t, count
+    return best
 
 
 def target_aabb_world(frame: CameraFrame, mask: np.ndarray, margin_m: float = 0.03,

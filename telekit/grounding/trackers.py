@@ -228,6 +228,7 @@ class ClassicMaskTracker:
         self._mask: np.ndarray | None = None
         self._points_world: np.ndarray | None = None
         self._hist: np.ndarray | None = None
+        self._chroma: np.ndarray | None = None
         self._area = 0
         self.lost = False
 
@@ -235,7 +236,10 @@ class ClassicMaskTracker:
               accept: Callable[[np.ndarray], str | None] | None = None
               ) -> tuple[np.ndarray | None, str]:
         """Depth-connected (and chromaticity-gated) region of the first seed whose region
-        ``accept`` passes (it returns a rejection reason or None). Returns (region, reason)."""
+        ``accept`` passes (it returns a rejection reason or None). Returns (region, reason).
+
+        The colour reference is the tracked object's median chromaticity once seeded (seeds
+        of another colour are skipped), else the seed pixel's."""
         cfg = self.config
         depth = frame.depth_m.astype(np.float32)
         h, w = depth.shape
@@ -260,8 +264,12 @@ class ClassicMaskTracker:
             u, v = pixel
             step = cfg.depth_step_m + cfg.depth_step_rel * float(depth[v, u])
             fill = blocked.copy()
+            reference = self._chroma if self._chroma is not None else chroma[v, u]
             if cfg.chroma_tol > 0 and brightness[v, u] >= _MIN_CHROMA_BRIGHTNESS:
-                off = np.linalg.norm(chroma - chroma[v, u], axis=-1) > cfg.chroma_tol
+                off = np.linalg.norm(chroma - reference, axis=-1) > cfg.chroma_tol
+                if off[v, u]:
+                    reason = "seed colour differs from the object's"
+                    continue
                 fill[1:-1, 1:-1][off & (brightness >= _MIN_CHROMA_BRIGHTNESS)] = 1
             cv2.floodFill(depth, fill, pixel, 0, step, step,
                           4 | cv2.FLOODFILL_MASK_ONLY | (2 << 8))
@@ -298,6 +306,10 @@ class ClassicMaskTracker:
         if region is None:
             return self._lose(frame, f"no region at the seed ({reason})")
         self._hist = _hs_histogram(frame.rgb, region)
+        rgb = frame.rgb[region].astype(np.float32)
+        bright = rgb.sum(axis=-1) >= _MIN_CHROMA_BRIGHTNESS
+        if bright.sum() >= self.config.min_pixels:
+            self._chroma = np.median(rgb[bright, :2] / rgb[bright].sum(axis=-1)[:, None], axis=0)
         return self._accept(frame, region)
 
     def _flow_prediction(self, frame: CameraFrame) -> tuple[np.ndarray, np.ndarray] | None:

@@ -265,3 +265,24 @@ def test_state_changes_are_logged_and_cancel_goes_idle(caplog):
         assert change in text
     assert pipe.state == TrackingState.IDLE and pipe.grasp_frame_world is None
     assert pipe.masks == {} and pipe.target_aabb_world is None
+
+
+def test_depth_noise_and_viewpoint_change_do_not_move_g():
+    from dataclasses import replace
+
+    world = World()
+    pipe = _pipeline(world, "sim")
+    pipe.request("wheel valve")
+    rng = np.random.default_rng(5)
+
+    def noisy(fr):
+        return {c: replace(f, depth_m=np.where(f.depth_m > 0, f.depth_m + rng.normal(
+            0, 0.01, f.depth_m.shape), 0).astype(np.float32)) for c, f in fr.items()}
+
+    for i in range(30):
+        t = i * PERIOD_S
+        pipe.update(noisy(frames(world, t, sway_m_s=0.0 if t < 4 else 0.05)), t)
+    assert pipe.state == TrackingState.TRACKING
+    assert pipe.grasp_frame_world.relatches == 0
+    true_grasp = world.affordance_points_world_m(VALVE)[0]
+    assert np.linalg.norm(pipe.grasp_frame_world.p_world_m - true_grasp) < 0.02

@@ -82,3 +82,24 @@ def test_body_seed_box_from_extent_and_depth_check():
     assert "behind" in body_camera_seed(frame, np.array([-2.0, 0, 0.9]), 0.2) or \
         "depth" in body_camera_seed(frame, np.array([-2.0, 0, 0.9]), 0.2)
     assert "field of view" in body_camera_seed(frame, np.array([1.3, 2.5, 0.8]), 0.2)
+
+
+def test_translation_estimate_is_viewpoint_robust():
+    from telekit.grounding.target import estimate_translation_m
+
+    rng = np.random.default_rng(3)
+    # a 20 cm cube's surface; the reference sees the front and top, the current view the
+    # front and a side (median differs by several cm although nothing moved)
+    def face(axis, value):
+        pts = rng.uniform(-0.1, 0.1, (400, 3))
+        pts[:, axis] = value
+        return pts
+    reference = np.vstack([face(0, -0.1), face(2, 0.1)])
+    current = np.vstack([face(0, -0.1), face(1, 0.1)]) + rng.normal(0, 0.002, (800, 3))
+    assert np.linalg.norm(np.median(current, 0) - np.median(reference, 0)) > 0.04
+    np.testing.assert_allclose(estimate_translation_m(reference, current), 0.0, atol=0.005)
+    # moved, seen from the same viewpoint
+    moved = reference + np.array([0.05, 0.08, 0.02]) + rng.normal(0, 0.002, (800, 3))
+    np.testing.assert_allclose(estimate_translation_m(reference, moved), [0.05, 0.08, 0.02],
+                               atol=0.01)
+    assert estimate_translation_m(reference[:5], current) is None
