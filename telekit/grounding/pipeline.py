@@ -100,6 +100,8 @@ class PipelineConfig:
                 raise UserError(f"grounding config: unknown key {key!r}; valid: "
                                 f"{', '.join(sorted(known))}")
             if key in nested:
+                if not isinstance(value, dict):
+                    raise UserError(f"grounding config: {key} must be a mapping")
                 sub_known = {f.name for f in fields(nested[key])}
                 bad = sorted(set(value) - sub_known)
                 if bad:
