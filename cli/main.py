@@ -20,6 +20,7 @@ COMMAND_MODULES = (
     "telekit.cli.sim",
     "telekit.cli.spot",
     "telekit.cli.operator",
+    "telekit.cli.grounding",
 )
 
 
