@@ -1,0 +1,89 @@
+"""Configuration of the online mapper (paper Sec. III-B: 5 cm TSDF, integration ≤ 1.5 m)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import Any
+
+from telekit.errors import UserError
+
+__all__ = ["MapperConfig", "UNKNOWN_POLICIES"]
+
+#: How voxels that no camera has observed enter the ESDF.
+UNKNOWN_POLICIES = ("free", "obstacle")
+
+
+@dataclass(frozen=True)
+class MapperConfig:
+    """Static TSDF + dynamic target layer + ESDF snapshots.
+
+    Attributes:
+        voxel_size_m: voxel edge (paper: 5 cm).
+        workspace_min_world_m / workspace_max_world_m: corners of the mapped box in world.
+        max_range_m: voxels farther than this from the camera are not integrated (paper: 1.5 m).
+        min_range_m: depth readings closer than this are ignored (sensor minimum).
+        truncation_voxels: TSDF truncation band in voxels (nvblox: 4).
+        max_weight: cap on the per-voxel integration weight (bounds the memory of old data).
+        unknown_policy: ``"free"`` or ``"obstacle"`` for voxels no camera has observed.
+        fill_enclosed_unknown: unobserved pockets that touch no observed free voxel (object
+            interiors deeper than the truncation band) count as obstacle even under "free".
+        dynamic_weight_decay: factor applied to the dynamic (target) layer's weights at every
+            integration, so the target layer forgets where the target used to be.
+        target_margin_m: padding of the target's carve-out box on every side.
+        target_thickness_m: the target's assumed extent behind its visible surface.
+        target_percentiles: lower/upper percentiles of the masked points that size the box
+            (robust to a few mask pixels that leak onto the background).
+        target_min_pixels: fewer valid masked pixels than this give no box from that frame.
+        outside_m: ESDF value reported outside the grid (outside = free).
+    """
+
+    voxel_size_m: float = 0.05
+    workspace_min_world_m: tuple[float, float, float] = (-0.5, -1.0, 0.0)
+    workspace_max_world_m: tuple[float, float, float] = (1.5, 1.0, 1.5)
+    max_range_m: float = 1.5
+    min_range_m: float = 0.05
+    truncation_voxels: float = 4.0
+    max_weight: float = 50.0
+    unknown_policy: str = "free"
+    fill_enclosed_unknown: bool = True
+    dynamic_weight_decay: float = 0.7
+    target_margin_m: float = 0.05
+    target_thickness_m: float = 0.10
+    target_percentiles: tuple[float, float] = (2.0, 98.0)
+    target_min_pixels: int = 20
+    outside_m: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name in ("workspace_min_world_m", "workspace_max_world_m", "target_percentiles"):
+            object.__setattr__(self, name, tuple(float(v) for v in getattr(self, name)))
+        if len(self.workspace_min_world_m) != 3 or len(self.workspace_max_world_m) != 3:
+            raise UserError("workspace_min_world_m and workspace_max_world_m need 3 values")
+        if any(lo >= hi for lo, hi in zip(self.workspace_min_world_m,
+                                          self.workspace_max_world_m, strict=True)):
+            raise UserError(f"workspace box is empty: min {self.workspace_min_world_m} must be "
+                            f"below max {self.workspace_max_world_m} on every axis")
+        for name in ("voxel_size_m", "max_range_m", "truncation_voxels", "max_weight"):
+            if not getattr(self, name) > 0:
+                raise UserError(f"{name} must be positive, got {getattr(self, name)}")
+        if self.unknown_policy not in UNKNOWN_POLICIES:
+            raise UserError(f"unknown_policy must be one of {UNKNOWN_POLICIES}, "
+                            f"got {self.unknown_policy!r}")
+        if not 0.0 <= self.dynamic_weight_decay <= 1.0:
+            raise UserError("dynamic_weight_decay must lie in [0, 1]")
+        lo, hi = self.target_percentiles
+        if not 0.0 <= lo < hi <= 100.0:
+            raise UserError(f"target_percentiles must satisfy 0 <= lo < hi <= 100, got {lo, hi}")
+
+    @property
+    def truncation_m(self) -> float:
+        return self.truncation_voxels * self.voxel_size_m
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> MapperConfig:
+        """Build from a YAML mapping; unknown keys raise a UserError naming the key."""
+        known = {f.name for f in fields(cls)}
+        for key in data:
+            if key not in known:
+                raise UserError(f"mapping config: unknown key {key!r}; valid: "
+                                f"{', '.join(sorted(known))}")
+        return cls(**data)

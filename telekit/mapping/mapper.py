@@ -1,0 +1,230 @@
+"""The online mapper: static TSDF + dynamic target layer → versioned ESDF snapshots.
+
+Paper Sec. III-D: for every depth image, pixels inside the target mask are fused into a
+*dynamic* layer while the remaining pixels build the *static* TSDF from which the ESDF is
+derived; masked pixels still carve free space in front of the target in the static layer.
+An axis-aligned box around the target (from the masked pixels' depth statistics) is carved out
+of every published snapshot, never out of the TSDF, so releasing the target restores the map.
+
+Threading: ``integrate`` and ``publish`` may run in different threads (a lock guards the layers;
+``publish`` holds it only to copy them). ``latest`` is a plain attribute swapped atomically, so a
+controller reading it never waits. :class:`MapPublisher` runs ``publish`` in a background thread.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+import torch
+
+from telekit.geometry.camera import PinholeIntrinsics, deproject_pixels
+from telekit.geometry.distance_grid import DistanceGrid
+from telekit.geometry.transforms import transform_points
+from telekit.mapping.config import MapperConfig
+from telekit.mapping.esdf import AlignedBox, occupancy_from_tsdf, signed_distance_from_occupancy
+from telekit.mapping.tsdf import PIXELS_FREE_ONLY, TsdfLayer, VoxelGridSpec
+from telekit.robot.interface import CameraFrame
+
+__all__ = ["Mapper", "MapPublisher", "target_box_from_mask"]
+
+
+def target_box_from_mask(depth_m: np.ndarray, mask: np.ndarray, intrinsics: PinholeIntrinsics,
+                         world_T_camera: np.ndarray, config: MapperConfig) -> AlignedBox | None:
+    """Axis-aligned world box around a masked target, from the mask and its depth statistics.
+
+    The masked pixels with valid depth are back-projected (paper: p = [(u − c_x) d / f_x,
+    (v − c_y) d / f_y, d]) and pushed ``target_thickness_m`` further along their rays (the
+    unseen back of the target); the box spans the ``target_percentiles`` of these points on
+    each axis, padded by ``target_margin_m``. None when fewer than ``target_min_pixels`` remain.
+    """
+    depth = np.asarray(depth_m, dtype=float)
+    valid = np.asarray(mask, dtype=bool) & (depth >= config.min_range_m) \
+        & (depth <= config.max_range_m)
+    v, u = np.nonzero(valid)
+    if len(u) < config.target_min_pixels:
+        return None
+    front = deproject_pixels(intrinsics, np.stack([u, v], axis=-1), depth[v, u])
+    back = front + config.target_thickness_m * front / np.linalg.norm(front, axis=1, keepdims=True)
+    points = transform_points(world_T_camera, np.concatenate([front, back]))
+    lo, hi = np.percentile(points, config.target_percentiles, axis=0)
+    return AlignedBox(lo - config.target_margin_m, hi + config.target_margin_m)
+
+
+class Mapper:
+    """Static + dynamic TSDF layers over the configured workspace box, ESDF on demand.
+
+    Args:
+        config: mapping parameters (paper defaults).
+        device: torch device of the TSDF layers ("cpu", "cuda", ...).
+        dtype: torch dtype of the TSDF layers.
+    """
+
+    def __init__(self, config: MapperConfig | None = None, device: torch.device | str = "cpu",
+                 dtype: torch.dtype = torch.float32) -> None:
+        self.config = config or MapperConfig()
+        cfg = self.config
+        self.spec = VoxelGridSpec.from_bounds(cfg.workspace_min_world_m,
+                                              cfg.workspace_max_world_m, cfg.voxel_size_m)
+        layer_args = dict(spec=self.spec, truncation_m=cfg.truncation_m,
+                          max_weight=cfg.max_weight, max_range_m=cfg.max_range_m,
+                          min_range_m=cfg.min_range_m, device=device, dtype=dtype)
+        self.static = TsdfLayer(**layer_args)
+        self.dynamic = TsdfLayer(**layer_args)
+        self.target_box: AlignedBox | None = None
+        #: The newest published snapshot (None before the first ``publish``).
+        self.latest: DistanceGrid | None = None
+        self._lock = threading.RLock()
+        self._version = 0
+        self._stamp_s = 0.0
+        self._revision = 0  # bumps on every change that a snapshot would show
+
+    @property
+    def revision(self) -> int:
+        """Counter of map changes; a publisher compares it to skip unchanged snapshots."""
+        return self._revision
+
+    def integrate(self, frames: Sequence[CameraFrame],
+                  masks: Sequence[np.ndarray | None] | Mapping[str, np.ndarray] | None = None
+                  ) -> None:
+        """Fuse one image set (any number of posed cameras) into the layers.
+
+        Args:
+            frames: camera frames with depth, intrinsics and ``world_T_camera``.
+            masks: per-frame (H, W) bool target masks, aligned with ``frames`` or keyed by camera
+                name; None (or a None entry) when a camera sees no target. When any mask yields a
+                target box, it replaces the previous one (union over this call's cameras).
+        """
+        if isinstance(masks, Mapping):
+            masks = [masks.get(frame.camera) for frame in frames]
+        masks = list(masks) if masks is not None else [None] * len(frames)
+        if len(masks) != len(frames):
+            raise ValueError(f"{len(masks)} masks for {len(frames)} frames")
+        with self._lock:
+            self.dynamic.decay(self.config.dynamic_weight_decay)
+            box = None
+            for frame, mask in zip(frames, masks, strict=True):
+                self.integrate_depth(frame.depth_m, frame.intrinsics, frame.world_T_camera, mask,
+                                     frame.stamp_s)
+                if mask is not None:
+                    frame_box = target_box_from_mask(frame.depth_m, mask, frame.intrinsics,
+                                                     frame.world_T_camera, self.config)
+                    if frame_box is not None:
+                        box = frame_box if box is None else box.union(frame_box)
+            if box is not None:
+                self.target_box = box
+            self._revision += 1
+
+    def integrate_depth(self, depth_m: np.ndarray | torch.Tensor, intrinsics: PinholeIntrinsics,
+                        world_T_camera: np.ndarray, mask: np.ndarray | None = None,
+                        stamp_s: float = 0.0) -> None:
+        """Fuse one depth image: unmasked pixels → static; masked → dynamic (+ free in static)."""
+        depth = torch.as_tensor(depth_m, device=self.static.device)
+        with self._lock:
+            self.static.integrate(depth, intrinsics, world_T_camera, mask, PIXELS_FREE_ONLY)
+            if mask is not None:
+                self.dynamic.integrate(depth, intrinsics, world_T_camera, mask, only_masked=True)
+            self._stamp_s = max(self._stamp_s, float(stamp_s))
+            self._revision += 1
+
+    def set_target_box(self, box: AlignedBox | None) -> None:
+        """Carve ``box`` out of the following snapshots (None carves nothing)."""
+        with self._lock:
+            self.target_box = box
+            self._revision += 1
+
+    def release_target(self) -> None:
+        """Forget the target: no carve-out and an empty dynamic layer; the static map returns."""
+        with self._lock:
+            self.target_box = None
+            self.dynamic.clear()
+            self._revision += 1
+
+    def clear(self) -> None:
+        """Forget everything observed so far."""
+        with self._lock:
+            self.static.clear()
+            self.dynamic.clear()
+            self.target_box = None
+            self._revision += 1
+
+    def layers_numpy(self) -> tuple[np.ndarray, np.ndarray]:
+        """Copies of the static layer as numpy: (tsdf_m, weight), each (X, Y, Z) float32."""
+        with self._lock:
+            return (self.static.tsdf_m.detach().cpu().numpy().astype(np.float32, copy=True),
+                    self.static.weight.detach().cpu().numpy().astype(np.float32, copy=True))
+
+    def publish(self) -> DistanceGrid:
+        """Compute the ESDF of the static layer minus the target box; store it in ``latest``."""
+        with self._lock:
+            tsdf = self.static.tsdf_m.detach().cpu().numpy().copy()
+            weight = self.static.weight.detach().cpu().numpy().copy()
+            box, stamp_s = self.target_box, self._stamp_s
+            self._version += 1
+            version = self._version
+        cfg = self.config
+        occupied = occupancy_from_tsdf(tsdf, weight, cfg.unknown_policy == "obstacle",
+                                       cfg.fill_enclosed_unknown)
+        if box is not None:
+            occupied[box.voxel_slices(self.spec.origin_world_m, cfg.voxel_size_m,
+                                      self.spec.shape)] = False
+        grid = DistanceGrid(sdf_m=signed_distance_from_occupancy(occupied, cfg.voxel_size_m),
+                            origin_world_m=np.asarray(self.spec.origin_world_m),
+                            voxel_size_m=cfg.voxel_size_m, version=version, stamp_s=stamp_s,
+                            outside_m=cfg.outside_m)
+        self.latest = grid
+        return grid
+
+
+class MapPublisher:
+    """Publishes the mapper's ESDF at up to ``rate_hz`` in a daemon thread.
+
+    Use as a context manager (or ``start``/``stop``); read ``mapper.latest`` or ``latest`` at
+    any time. A snapshot is only recomputed when the map changed since the last one.
+    """
+
+    def __init__(self, mapper: Mapper, rate_hz: float = 10.0) -> None:
+        if not rate_hz > 0:
+            raise ValueError(f"rate_hz must be positive, got {rate_hz}")
+        self.mapper = mapper
+        self.period_s = 1.0 / rate_hz
+        self.published = 0
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    @property
+    def latest(self) -> DistanceGrid | None:
+        return self.mapper.latest
+
+    def start(self) -> MapPublisher:
+        if self._thread is None:
+            self._stop.clear()
+            self._thread = threading.Thread(target=self._run, name="telekit-map-publisher",
+                                            daemon=True)
+            self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        if self._thread is not None:
+            self._stop.set()
+            self._thread.join()
+            self._thread = None
+
+    def _run(self) -> None:
+        published_revision = -1
+        while not self._stop.is_set():
+            started = time.monotonic()
+            revision = self.mapper.revision
+            if revision != published_revision:
+                self.mapper.publish()
+                published_revision = revision
+                self.published += 1
+            self._stop.wait(max(0.0, self.period_s - (time.monotonic() - started)))
+
+    def __enter__(self) -> MapPublisher:
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.stop()

@@ -1,0 +1,145 @@
+"""Dense projective TSDF on a voxel grid, in torch (CPU or CUDA tensors, same code).
+
+Every voxel centre is projected into each depth image (paper: u = f_x X/Z + c_x,
+v = f_y Y/Z + c_y); the projective signed distance is the measured depth minus the voxel's
+depth, truncated to ±τ, and fused by a weighted running average (Curless & Levoy; nvblox's
+projective integrator). Voxels in front of the surface are updated with +τ, which carves free
+space along every ray; voxels more than τ behind the surface are occluded and left as they were.
+Voxels with weight 0 have never been observed and stay distinct from free space.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from telekit.geometry.camera import PinholeIntrinsics
+from telekit.geometry.transforms import invert_transform
+
+__all__ = ["VoxelGridSpec", "TsdfLayer", "PIXELS_ALL", "PIXELS_FREE_ONLY"]
+
+#: Integration modes for the pixels selected by a mask.
+PIXELS_ALL = "all"
+PIXELS_FREE_ONLY = "free_only"
+
+
+@dataclass(frozen=True)
+class VoxelGridSpec:
+    """Geometry of a dense grid: ``origin_world_m`` is the centre of voxel [0, 0, 0]."""
+
+    origin_world_m: tuple[float, float, float]
+    voxel_size_m: float
+    shape: tuple[int, int, int]
+
+    @classmethod
+    def from_bounds(cls, min_world_m, max_world_m, voxel_size_m: float) -> VoxelGridSpec:
+        """Smallest grid of ``voxel_size_m`` voxels that covers the box [min, max]."""
+        lo = np.asarray(min_world_m, dtype=float)
+        hi = np.asarray(max_world_m, dtype=float)
+        shape = np.maximum(np.ceil((hi - lo) / voxel_size_m - 1e-6), 1).astype(int)
+        origin = lo + 0.5 * voxel_size_m
+        return cls(origin_world_m=tuple(float(v) for v in origin), voxel_size_m=float(voxel_size_m),
+                   shape=tuple(int(n) for n in shape))
+
+    @property
+    def num_voxels(self) -> int:
+        return int(np.prod(self.shape))
+
+    @property
+    def min_world_m(self) -> np.ndarray:
+        """Lower corner of the covered box (voxel faces, not centres)."""
+        return np.asarray(self.origin_world_m) - 0.5 * self.voxel_size_m
+
+    @property
+    def max_world_m(self) -> np.ndarray:
+        return self.min_world_m + np.asarray(self.shape) * self.voxel_size_m
+
+    def voxel_centres(self, device: torch.device | str = "cpu",
+                      dtype: torch.dtype = torch.float32) -> torch.Tensor:
+        """(X·Y·Z, 3) world positions of the voxel centres, x slowest, z fastest."""
+        axes = [torch.arange(n, device=device, dtype=dtype) * self.voxel_size_m + o
+                for n, o in zip(self.shape, self.origin_world_m, strict=True)]
+        return torch.stack(torch.meshgrid(*axes, indexing="ij"), dim=-1).reshape(-1, 3)
+
+
+class TsdfLayer:
+    """One TSDF layer: ``tsdf_m`` (X, Y, Z) truncated signed distance, ``weight`` (X, Y, Z).
+
+    Not thread-safe on its own; :class:`telekit.mapping.mapper.Mapper` serialises access.
+    """
+
+    def __init__(self, spec: VoxelGridSpec, truncation_m: float, max_weight: float,
+                 max_range_m: float, min_range_m: float = 0.05,
+                 device: torch.device | str = "cpu", dtype: torch.dtype = torch.float32) -> None:
+        self.spec = spec
+        self.truncation_m = float(truncation_m)
+        self.max_weight = float(max_weight)
+        self.max_range_m = float(max_range_m)
+        self.min_range_m = float(min_range_m)
+        self.device = torch.device(device)
+        self.dtype = dtype
+        self._centres = spec.voxel_centres(self.device, dtype)
+        self.tsdf_m = torch.full(spec.shape, self.truncation_m, device=self.device, dtype=dtype)
+        self.weight = torch.zeros(spec.shape, device=self.device, dtype=dtype)
+
+    def clear(self) -> None:
+        self.tsdf_m.fill_(self.truncation_m)
+        self.weight.zero_()
+
+    def decay(self, factor: float) -> None:
+        """Scale all weights by ``factor``; voxels whose weight falls below 1e-3 become unknown."""
+        self.weight.mul_(factor)
+        self.weight[self.weight < 1e-3] = 0.0
+
+    def integrate(self, depth_m: torch.Tensor | np.ndarray, intrinsics: PinholeIntrinsics,
+                  world_T_camera: np.ndarray, pixel_mask: torch.Tensor | np.ndarray | None = None,
+                  masked_mode: str = PIXELS_ALL, only_masked: bool = False) -> int:
+        """Fuse one depth image; returns the number of voxels updated.
+
+        Args:
+            depth_m: (H, W) metres along the optical axis, 0 = no return.
+            intrinsics: pinhole model of the image.
+            world_T_camera: 4×4 pose of the optical frame (x right, y down, z forward).
+            pixel_mask: (H, W) bool, the target's pixels (or None).
+            masked_mode: ``"all"`` fuses masked pixels like the others; ``"free_only"`` lets
+                them only carve free space (voxels at least τ in front of the measured depth).
+            only_masked: fuse only the masked pixels (the dynamic layer).
+        """
+        depth = torch.as_tensor(depth_m, device=self.device).to(self.dtype)
+        height, width = depth.shape
+        if (height, width) != (intrinsics.height, intrinsics.width):
+            raise ValueError(f"depth image {width}x{height} does not match the intrinsics "
+                             f"{intrinsics.width}x{intrinsics.height}")
+        camera_T_world = torch.as_tensor(invert_transform(np.asarray(world_T_camera, float)),
+                                         device=self.device, dtype=self.dtype)
+        p_camera = self._centres @ camera_T_world[:3, :3].T + camera_T_world[:3, 3]
+        z = p_camera[:, 2]
+        in_range = (z > self.min_range_m) & (p_camera.norm(dim=1) <= self.max_range_m)
+        index = torch.nonzero(in_range).squeeze(1)
+        p_camera, z = p_camera[index], z[index]
+        u = torch.round(p_camera[:, 0] / z * intrinsics.fx + intrinsics.cx)
+        v = torch.round(p_camera[:, 1] / z * intrinsics.fy + intrinsics.cy)
+        in_image = (u >= 0) & (u <= width - 1) & (v >= 0) & (v <= height - 1)
+        index, z = index[in_image], z[in_image]
+        pixel = v[in_image].long() * width + u[in_image].long()
+        measured = depth.reshape(-1)[pixel]
+        sdf = measured - z
+        update = (measured >= self.min_range_m) & (sdf >= -self.truncation_m)
+        if pixel_mask is not None:
+            masked = torch.as_tensor(pixel_mask, device=self.device).reshape(-1)[pixel].bool()
+            if only_masked:
+                update &= masked
+            if masked_mode == PIXELS_FREE_ONLY:
+                update &= ~masked | (sdf >= self.truncation_m)
+        elif only_masked:
+            return 0
+        index = index[update]
+        observed = torch.clamp(sdf[update], max=self.truncation_m)
+        tsdf = self.tsdf_m.view(-1)
+        weight = self.weight.view(-1)
+        w_old = weight[index]
+        tsdf[index] = (tsdf[index] * w_old + observed) / (w_old + 1.0)
+        weight[index] = torch.clamp(w_old + 1.0, max=self.max_weight)
+        return int(index.numel())
