@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
 import torch
 
 from telekit.geometry.distance_grid import DistanceGrid
@@ -59,8 +60,9 @@ class TorchDistanceField:
     def from_grid(cls, grid: DistanceGrid, device: torch.device | str = "cpu",
                   dtype: torch.dtype = torch.float32) -> TorchDistanceField:
         """Copy ``grid`` to ``device`` once; queries then run there without host transfers."""
-        return cls(sdf_m=torch.as_tensor(grid.sdf_m, device=device, dtype=dtype).contiguous(),
-                   origin_world_m=torch.as_tensor(grid.origin_world_m, device=device, dtype=dtype),
+        return cls(sdf_m=torch.from_numpy(grid.sdf_m.copy()).to(device=device, dtype=dtype),
+                   origin_world_m=torch.tensor(np.asarray(grid.origin_world_m), device=device,
+                                                   dtype=dtype),
                    voxel_size_m=float(grid.voxel_size_m), outside_m=float(grid.outside_m),
                    version=grid.version, stamp_s=grid.stamp_s)
 
@@ -101,7 +103,7 @@ class TorchDistanceField:
         _, ny, nz = self.sdf_m.shape
         upper = self._upper
         g = (points - self.origin_world_m) / self.voxel_size_m
-        inside = ((g >= 0) & (g <= upper)).all(dim=-1)
+        inside = ((g >= -1e-6) & (g <= upper + 1e-6)).all(dim=-1)  # round-off at the faces
         g = torch.minimum(torch.clamp(g, min=0), upper)
         i0 = torch.minimum(torch.floor(g).detach(), torch.clamp(upper - 1, min=0))
         t = g - i0

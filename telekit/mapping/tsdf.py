@@ -6,6 +6,10 @@ depth, truncated to ±τ, and fused by a weighted running average (Curless & Lev
 projective integrator). Voxels in front of the surface are updated with +τ, which carves free
 space along every ray; voxels more than τ behind the surface are occluded and left as they were.
 Voxels with weight 0 have never been observed and stay distinct from free space.
+
+Observation weight: 1 in front of the surface, falling linearly from 1 at one voxel behind it to
+0 at τ behind it (nvblox's / voxblox's drop-off), so that grazing views that see a voxel just
+outside a surface as "behind" it do not outvote the views that see it free.
 """
 
 from __future__ import annotations
@@ -137,9 +141,12 @@ class TsdfLayer:
             return 0
         index = index[update]
         observed = torch.clamp(sdf[update], max=self.truncation_m)
+        epsilon = self.spec.voxel_size_m
+        w_new = torch.clamp((observed + self.truncation_m)
+                            / max(self.truncation_m - epsilon, 1e-6), min=1e-3, max=1.0)
         tsdf = self.tsdf_m.view(-1)
         weight = self.weight.view(-1)
         w_old = weight[index]
-        tsdf[index] = (tsdf[index] * w_old + observed) / (w_old + 1.0)
-        weight[index] = torch.clamp(w_old + 1.0, max=self.max_weight)
+        tsdf[index] = (tsdf[index] * w_old + observed * w_new) / (w_old + w_new)
+        weight[index] = torch.clamp(w_old + w_new, max=self.max_weight)
         return int(index.numel())

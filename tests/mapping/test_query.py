@@ -1,0 +1,99 @@
+"""TorchDistanceField: trilinear value and gradient, outside = free, CPU and CUDA."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from telekit.geometry.distance_grid import DistanceGrid
+from telekit.mapping.query import TorchDistanceField
+
+
+def _grid(shape=(7, 6, 5), seed=0, outside_m=0.8):
+    sdf = np.random.default_rng(seed).normal(size=shape).astype(np.float32)
+    return DistanceGrid(sdf_m=sdf, origin_world_m=(0.1, -0.2, 0.3), voxel_size_m=0.05,
+                        version=3, stamp_s=1.5, outside_m=outside_m)
+
+
+def _inside_points(grid, count=500, seed=1):
+    return np.random.default_rng(seed).uniform(grid.origin_world_m, grid.upper_world_m,
+                                               (count, 3))
+
+
+def test_distance_matches_numpy_trilinear_query():
+    grid = _grid()
+    field = TorchDistanceField.from_grid(grid, dtype=torch.float64)
+    points = _inside_points(grid)
+    np.testing.assert_allclose(field.distance(torch.from_numpy(points)).numpy(),
+                               grid.query(points), atol=1e-9)
+    assert (field.version, field.stamp_s, field.outside_m) == (3, 1.5, 0.8)
+
+
+def test_voxel_centres_return_the_samples():
+    grid = _grid()
+    field = TorchDistanceField.from_grid(grid, dtype=torch.float64)
+    centres = grid.voxel_centres().reshape(-1, 3)
+    np.testing.assert_allclose(field.distance(torch.from_numpy(centres)).numpy(),
+                               grid.sdf_m.reshape(-1), atol=1e-6)
+
+
+def test_gradient_matches_finite_differences_and_autograd():
+    grid = _grid()
+    field = TorchDistanceField.from_grid(grid, dtype=torch.float64)
+    # keep away from voxel faces, where the trilinear gradient jumps
+    cells = np.random.default_rng(2).integers(0, np.array(grid.shape) - 1, (200, 3))
+    offsets = np.random.default_rng(3).uniform(0.1, 0.9, (200, 3))
+    points = torch.from_numpy(grid.origin_world_m + (cells + offsets) * grid.voxel_size_m)
+    d, grad = field.distance_and_gradient(points)
+    np.testing.assert_allclose(d.numpy(), field.distance(points).numpy(), atol=1e-12)
+    eps = 1e-6
+    numeric = torch.stack([(field.distance(points + eps * e) - field.distance(points - eps * e))
+                           / (2 * eps) for e in torch.eye(3, dtype=torch.float64)], dim=-1)
+    np.testing.assert_allclose(grad.numpy(), numeric.numpy(), atol=1e-5)
+    points.requires_grad_(True)
+    field.distance(points).sum().backward()
+    np.testing.assert_allclose(points.grad.numpy(), grad.numpy(), atol=1e-9)
+
+
+def test_outside_grid_is_free_with_zero_gradient():
+    grid = _grid(outside_m=0.8)
+    field = TorchDistanceField.from_grid(grid)
+    outside = torch.tensor([[-5.0, 0.0, 0.0], [0.1, -0.2, 10.0],
+                            [*(grid.upper_world_m + 1e-3)]], dtype=torch.float32)
+    d, grad = field.distance_and_gradient(outside)
+    np.testing.assert_allclose(d.numpy(), 0.8)
+    assert torch.all(grad == 0)
+    np.testing.assert_allclose(field.distance(outside).numpy(), grid.query(outside.numpy()))
+
+
+def test_batched_leading_dimensions_and_degenerate_axis():
+    grid = _grid(shape=(4, 1, 3))
+    field = TorchDistanceField.from_grid(grid, dtype=torch.float64)
+    points = _inside_points(grid, 24).reshape(2, 3, 4, 3)
+    d, grad = field.distance_and_gradient(torch.from_numpy(points))
+    assert d.shape == (2, 3, 4) and grad.shape == (2, 3, 4, 3)
+    np.testing.assert_allclose(d.numpy(), grid.query(points), atol=1e-9)
+    assert torch.all(grad[..., 1] == 0)
+
+
+def test_linear_field_has_exact_gradient():
+    grid = DistanceGrid(sdf_m=np.broadcast_to(np.arange(10.0)[:, None, None] * 0.05 - 0.2,
+                                              (10, 4, 4)).copy(),
+                        origin_world_m=(0.0, 0.0, 0.0), voxel_size_m=0.05)
+    field = TorchDistanceField.from_grid(grid)
+    points = torch.tensor([[0.123, 0.07, 0.11], [0.31, 0.02, 0.09]])
+    d, grad = field.distance_and_gradient(points)
+    np.testing.assert_allclose(d.numpy(), points[:, 0].numpy() - 0.2, atol=1e-6)
+    np.testing.assert_allclose(grad.numpy(), [[1, 0, 0], [1, 0, 0]], atol=1e-5)
+
+
+@pytest.mark.gpu
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="needs CUDA")
+def test_cuda_matches_cpu():
+    grid = _grid()
+    points = torch.from_numpy(_inside_points(grid)).float()
+    cpu = TorchDistanceField.from_grid(grid).distance_and_gradient(points)
+    gpu = TorchDistanceField.from_grid(grid, device="cuda").distance_and_gradient(points.cuda())
+    for a, b in zip(cpu, gpu, strict=True):
+        np.testing.assert_allclose(a.numpy(), b.cpu().numpy(), atol=1e-5)
