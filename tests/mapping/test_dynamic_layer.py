@@ -1,0 +1,121 @@
+"""Dynamic target layer and carve-out: the controller may reach the target, not the structure."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+from conftest import fuse, render_frames
+from mapping_scenes import Box, Plane, Scene, look_at
+
+from telekit.mapping.config import MapperConfig
+from telekit.mapping.esdf import occupancy_from_tsdf
+from telekit.mapping.mapper import MapPublisher
+
+TABLE = Box((0.9, 0.0, 0.2), (0.3, 0.35, 0.2))              # top at z = 0.40
+TARGET = Box((0.82, 0.0, 0.47), (0.04, 0.04, 0.07), rgba=(0.9, 0.1, 0.1, 1.0))
+WALL = Box((1.08, 0.0, 0.75), (0.03, 0.35, 0.35), rgba=(0.4, 0.4, 0.7, 1.0))
+SHAPES = (Plane(0.0), TABLE, TARGET, WALL)
+TARGET_INDEX = SHAPES.index(TARGET)
+GRASP_WORLD_M = np.array(TARGET.centre_m)
+APPROACH_START_WORLD_M = np.array([0.45, 0.0, 0.75])
+CONFIG = MapperConfig(workspace_min_world_m=(0.0, -0.8, -0.1),
+                      workspace_max_world_m=(1.6, 0.8, 1.2))
+EYES = ((0.3, 0.0, 0.95), (0.3, 0.4, 0.65), (0.3, -0.4, 0.65), (0.45, 0.25, 0.85),
+        (0.45, -0.25, 0.85), (0.5, 0.0, 0.65))
+
+
+@pytest.fixture(scope="module")
+def frames():
+    with Scene(SHAPES) as scene:
+        return render_frames(scene, [look_at(eye, GRASP_WORLD_M) for eye in EYES])
+
+
+def _masks(frames):
+    return [frame.segmentation == TARGET_INDEX for frame in frames]
+
+
+def _approach(steps=20):
+    s = np.linspace(0.0, 1.0, steps)[:, None]
+    return APPROACH_START_WORLD_M + s * (GRASP_WORLD_M - APPROACH_START_WORLD_M)
+
+
+def _target_interior_points():
+    axes = [np.linspace(c - 0.8 * h, c + 0.8 * h, 5)
+            for c, h in zip(TARGET.centre_m, TARGET.half_extents_m, strict=True)]
+    return np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
+
+
+def test_unmasked_target_is_an_obstacle(frames):
+    grid = fuse(frames, CONFIG).publish()
+    assert grid.query(GRASP_WORLD_M[None])[0] < 0
+
+
+def test_masked_target_stays_out_of_the_static_layer(frames):
+    mapper = fuse(frames, CONFIG, masks=_masks(frames))
+    mapper.set_target_box(None)  # no carve-out: the layer routing alone keeps the target out
+    grid = mapper.publish()
+    assert np.all(grid.query(_target_interior_points()) > 0)
+    assert np.all(grid.query(_approach()) > 0)
+    dynamic_occupied = occupancy_from_tsdf(mapper.dynamic.tsdf_m.numpy(),
+                                           mapper.dynamic.weight.numpy(), False, False)
+    centres = mapper.spec.voxel_centres().numpy().reshape(*mapper.spec.shape, 3)
+    near_target = np.all(np.abs(centres - TARGET.centre_m) <= np.add(TARGET.half_extents_m, 0.03),
+                         axis=-1)
+    assert dynamic_occupied[near_target].any()
+    assert not dynamic_occupied[~near_target & (centres[..., 2] > 0.6)].any()
+
+
+def test_target_box_from_mask_encloses_the_target(frames):
+    mapper = fuse(frames, CONFIG, masks=_masks(frames))
+    box = mapper.target_box
+    lo = np.subtract(TARGET.centre_m, TARGET.half_extents_m)
+    hi = np.add(TARGET.centre_m, TARGET.half_extents_m)
+    assert np.all(np.asarray(box.min_world_m) <= lo) and np.all(np.asarray(box.max_world_m) >= hi)
+    assert np.all(np.subtract(box.max_world_m, box.min_world_m) < (hi - lo) + 0.3)
+    assert not box.contains(WALL.centre_m)
+
+
+def test_controller_can_reach_target_while_structure_stays_obstacle(frames):
+    grid = fuse(frames, CONFIG, masks=_masks(frames)).publish()
+    assert grid.query(GRASP_WORLD_M[None])[0] > 0
+    assert np.all(grid.query(_approach()) > 0)
+    inside_wall = np.array([[1.08, 0.25, 0.9], [1.08, -0.25, 0.75]])
+    inside_table = np.array([[0.9, 0.25, 0.3], [1.0, -0.2, 0.3]])
+    assert np.all(grid.query(inside_wall) < 0)
+    assert np.all(grid.query(inside_table) < 0)
+    in_front_of_wall = np.array([[0.98, 0.25, 0.9]])  # 7 cm from the wall face
+    assert 0 < grid.query(in_front_of_wall)[0] < 0.15
+
+
+def test_carve_out_is_undone_on_release(frames):
+    mapper = fuse(frames, CONFIG)                 # no masks yet: the target leaks into the map
+    mapper.integrate(frames, _masks(frames))      # masks arrive: a carve-out box is set
+    carved = mapper.publish()
+    assert carved.query(GRASP_WORLD_M[None])[0] > 0
+    tsdf_before = mapper.static.tsdf_m.clone()
+    mapper.release_target()
+    restored = mapper.publish()
+    assert restored.query(GRASP_WORLD_M[None])[0] < 0
+    assert restored.version == carved.version + 1
+    assert carved.query(GRASP_WORLD_M[None])[0] > 0  # the old snapshot is untouched
+    assert (mapper.static.tsdf_m == tsdf_before).all()
+    with pytest.raises(ValueError):
+        carved.sdf_m[0, 0, 0] = 1.0
+
+
+def test_background_publisher_swaps_snapshots(frames):
+    mapper = fuse(frames[:2], CONFIG)
+    with MapPublisher(mapper, rate_hz=50.0) as publisher:
+        deadline = time.monotonic() + 30.0
+        while publisher.latest is None and time.monotonic() < deadline:
+            time.sleep(0.01)
+        first = publisher.latest
+        assert first is not None
+        mapper.integrate(frames[2:])
+        while publisher.latest.version == first.version and time.monotonic() < deadline:
+            time.sleep(0.01)
+        second = publisher.latest
+    assert second.version > first.version and second.stamp_s >= first.stamp_s
+    assert publisher.published >= 2
