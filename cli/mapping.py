@@ -72,7 +72,8 @@ def map_command(recording, voxel_m, max_range_m, out_path, mesh_path, bounds, ma
         result = map_recording(recording, **kwargs)
     else:
         with Progress("[progress.description]{task.description}", BarColumn(),
-                      MofNCompleteColumn(), TimeRemainingColumn(), transient=True) as progress:
+                      MofNCompleteColumn(), TimeRemainingColumn(), transient=True,
+                      disable=not Console().is_terminal) as progress:
             task = progress.add_task("integrating", total=None)
             result = map_recording(recording, **kwargs, on_frame=lambda done, total:
                                    progress.update(task, completed=done, total=total))

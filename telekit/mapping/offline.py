@@ -182,8 +182,8 @@ def map_recording(path: str | Path, *, voxel_size_m: float = 0.05, max_range_m: 
             raise UserError(f"{recording.folder / 'groundtruth.txt'}: camera poses are required "
                             f"to build a map (file missing or empty)")
         if recording.unmatched:
-            warnings.append(f"{name}: {recording.unmatched} list entries had no matching "
-                            f"rgb/depth/pose within {tolerance_s} s and were skipped")
+            warnings.append(f"{name}: skipped {recording.unmatched} unmatched list entries "
+                            f"(no rgb/depth/pose within {tolerance_s} s)")
     probe = MapperConfig(voxel_size_m=voxel_size_m, max_range_m=max_range_m,
                          truncation_voxels=truncation_voxels, unknown_policy=unknown_policy)
     if bounds is None:
@@ -222,8 +222,8 @@ def map_recording(path: str | Path, *, voxel_size_m: float = 0.05, max_range_m: 
         if on_frame is not None:
             on_frame(done, len(schedule))
     if empty:
-        warnings.append(f"{len(empty)} frames had no depth within {config.min_range_m}–"
-                        f"{max_range_m} m and were skipped (first: {empty[0]})")
+        warnings.append(f"skipped {len(empty)} frames without depth in {config.min_range_m}–"
+                        f"{max_range_m} m (first: {empty[0]})")
     tsdf, weight = mapper.layers_numpy()
     if not (weight > 0).any():
         raise UserError(f"{path}: no voxel inside the bounds {np.round(lo, 2)} … {np.round(hi, 2)} "
