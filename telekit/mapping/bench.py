@@ -93,9 +93,10 @@ def bench_map(repeats: int = 20, threads: int = 2, device: str = "cpu", seed: in
             for _ in range(repeats + 1)]
     lo = np.asarray(config.workspace_min_world_m)
     length = float(np.max(np.asarray(config.workspace_max_world_m) - lo))
-    volume = o3d.pipelines.integration.UniformTSDFVolume(
+    integration = o3d.pipelines.integration
+    volume = integration.UniformTSDFVolume(
         length=length, resolution=int(round(length / config.voxel_size_m)),
-        sdf_trunc=config.truncation_m, color_type=o3d.pipelines.integration.TSDFVolumeColorType.NoColor,
+        sdf_trunc=config.truncation_m, color_type=integration.TSDFVolumeColorType.NoColor,
         origin=lo.reshape(3, 1))
     o3d_intrinsics = o3d.camera.PinholeCameraIntrinsic(k.width, k.height, k.fx, k.fy, k.cx, k.cy)
     colour = o3d.geometry.Image(np.zeros((k.height, k.width, 3), np.uint8))

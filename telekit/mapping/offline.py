@@ -191,7 +191,8 @@ def map_recording(path: str | Path, *, voxel_size_m: float = 0.05, max_range_m: 
     else:
         lo, hi = np.asarray(bounds[:3], float), np.asarray(bounds[3:], float)
         if np.any(lo >= hi):
-            raise UserError(f"--bounds: min {tuple(lo)} must be below max {tuple(hi)} on every axis")
+            raise UserError(f"--bounds: min {tuple(lo)} must be below max {tuple(hi)} on every "
+                            f"axis")
     voxels = int(np.prod(np.ceil((hi - lo) / voxel_size_m)))
     if voxels > MAX_VOXELS:
         raise UserError(f"the map would have {voxels:,} voxels (bounds {np.round(lo, 2)} … "

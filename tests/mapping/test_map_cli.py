@@ -6,9 +6,9 @@ import json
 
 import numpy as np
 from click.testing import CliRunner
+from telekit.cli.main import cli
 
 from telekit.assets import asset_path
-from telekit.cli.main import cli
 from telekit.geometry.distance_grid import DistanceGrid
 
 SAMPLE = asset_path("data", "sample_recording")
