@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import time
+from pathlib import Path
 
 import click
 from rich.console import Console
@@ -62,6 +63,9 @@ def map_command(recording, voxel_m, max_range_m, out_path, mesh_path, bounds, ma
             raise UserError(f"{name} must be positive, got {value}")
     if depth_scale is not None and not depth_scale > 0:
         raise UserError(f"--depth-scale must be positive, got {depth_scale}")
+    for path in filter(None, (out_path, mesh_path)):
+        if not Path(path).resolve().parent.is_dir():
+            raise UserError(f"{path}: the output folder does not exist")
     kwargs = dict(voxel_size_m=voxel_m, max_range_m=max_range_m, margin_m=margin_m,
                   bounds=parse_float_list(bounds, 6, "--bounds") if bounds else None,
                   intrinsics=parse_float_list(intrinsics, 4, "--intrinsics") if intrinsics

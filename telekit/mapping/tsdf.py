@@ -85,6 +85,8 @@ class TsdfLayer:
         self.device = torch.device(device)
         self.dtype = dtype
         self._centres = spec.voxel_centres(self.device, dtype)
+        # drop-off: weight 1 down to one voxel behind the surface, 0 at τ behind it
+        self._drop_off_scale = 1.0 / max(self.truncation_m - spec.voxel_size_m, 1e-6)
         self.tsdf_m = torch.full(spec.shape, self.truncation_m, device=self.device, dtype=dtype)
         self.weight = torch.zeros(spec.shape, device=self.device, dtype=dtype)
 
@@ -118,19 +120,18 @@ class TsdfLayer:
                              f"{intrinsics.width}x{intrinsics.height}")
         camera_T_world = torch.as_tensor(invert_transform(np.asarray(world_T_camera, float)),
                                          device=self.device, dtype=self.dtype)
-        p_camera = self._centres @ camera_T_world[:3, :3].T + camera_T_world[:3, 3]
-        z = p_camera[:, 2]
-        in_range = (z > self.min_range_m) & (p_camera.norm(dim=1) <= self.max_range_m)
-        index = torch.nonzero(in_range).squeeze(1)
-        p_camera, z = p_camera[index], z[index]
-        u = torch.round(p_camera[:, 0] / z * intrinsics.fx + intrinsics.cx)
-        v = torch.round(p_camera[:, 1] / z * intrinsics.fy + intrinsics.cy)
-        in_image = (u >= 0) & (u <= width - 1) & (v >= 0) & (v <= height - 1)
-        index, z = index[in_image], z[in_image]
-        pixel = v[in_image].long() * width + u[in_image].long()
+        # Dense, branch-free over all voxels (no host sync: the same code suits CUDA).
+        p_camera = torch.addmm(camera_T_world[:3, 3], self._centres, camera_T_world[:3, :3].T)
+        x, y, z = p_camera.unbind(dim=1)
+        inv_z = 1.0 / torch.clamp(z, min=self.min_range_m)
+        u = x * inv_z * intrinsics.fx + (intrinsics.cx + 0.5)  # +0.5: truncation rounds
+        v = y * inv_z * intrinsics.fy + (intrinsics.cy + 0.5)
+        valid = (z > self.min_range_m) & (u >= 0) & (u < width) & (v >= 0) & (v < height)
+        valid &= (x * x + y * y + z * z) <= self.max_range_m ** 2
+        pixel = (v.clamp(0, height - 1).long() * width + u.clamp(0, width - 1).long())
         measured = depth.reshape(-1)[pixel]
         sdf = measured - z
-        update = (measured >= self.min_range_m) & (sdf >= -self.truncation_m)
+        update = valid & (measured >= self.min_range_m) & (sdf >= -self.truncation_m)
         if pixel_mask is not None:
             masked = torch.as_tensor(pixel_mask, device=self.device).reshape(-1)[pixel].bool()
             if only_masked:
@@ -139,14 +140,13 @@ class TsdfLayer:
                 update &= ~masked | (sdf >= self.truncation_m)
         elif only_masked:
             return 0
-        index = index[update]
-        observed = torch.clamp(sdf[update], max=self.truncation_m)
-        epsilon = self.spec.voxel_size_m
-        w_new = torch.clamp((observed + self.truncation_m)
-                            / max(self.truncation_m - epsilon, 1e-6), min=1e-3, max=1.0)
+        observed = torch.clamp(sdf, max=self.truncation_m)
+        w_new = torch.clamp((observed + self.truncation_m) * self._drop_off_scale,
+                            min=1e-3, max=1.0) * update
         tsdf = self.tsdf_m.view(-1)
         weight = self.weight.view(-1)
-        w_old = weight[index]
-        tsdf[index] = (tsdf[index] * w_old + observed * w_new) / (w_old + w_new)
-        weight[index] = torch.clamp(w_old + w_new, max=self.max_weight)
-        return int(index.numel())
+        w_sum = weight + w_new
+        tsdf.copy_(torch.where(update, (tsdf * weight + observed * w_new) / w_sum.clamp(min=1e-6),
+                               tsdf))
+        weight.copy_(torch.clamp(w_sum, max=self.max_weight))
+        return int(update.sum())

@@ -120,4 +120,4 @@ def test_bad_flags(flags, fragment, tmp_path):
 
 def test_unwritable_output(tmp_path):
     out = tmp_path / "missing_dir" / "m.npz"
-    _fails_naming(_map(asset_path("data", "sample_recording"), "--out", out), out)
+    _fails_naming(_map(asset_path("data", "sample_recording"), "--out", out), out, "folder")
