@@ -273,7 +273,18 @@ def write_mesh_ply(tsdf_m: np.ndarray, weight: np.ndarray, origin_world_m: np.nd
     if not (observed & (tsdf_m <= 0)).any() or tsdf_m.min() > 0 or min(tsdf_m.shape) < 2:
         raise UserError(f"{path}: no observed surface to mesh")
     verts, faces, _, _ = marching_cubes(np.where(observed, tsdf_m, tsdf_m.max()), level=0.0,
-                                        spacing=(voxel_size_m,) * 3, mask=observed)
+                                        mask=observed)
+    # keep faces whose vertices lie on edges between two observed voxels (as Open3D does) and
+    # whose TSDF changes by at most a few voxels along the edge (a jump from −τ to +τ is where
+    # the band behind one view meets free space seen by another, not a surface)
+    lo = np.floor(verts).astype(int)
+    hi = np.minimum(np.ceil(verts).astype(int), np.array(tsdf_m.shape) - 1)
+    jump = np.abs(tsdf_m[tuple(hi.T)] - tsdf_m[tuple(lo.T)])
+    good = observed[tuple(lo.T)] & observed[tuple(hi.T)] & (jump <= 3.0 * voxel_size_m)
+    faces = faces[good[faces].all(axis=1)]
+    used, faces = np.unique(faces, return_inverse=True)
+    faces = faces.reshape(-1, 3)
+    verts = verts[used] * voxel_size_m
     verts = (verts + np.asarray(origin_world_m)).astype("<f4")
     header = (f"ply\nformat binary_little_endian 1.0\nelement vertex {len(verts)}\n"
               "property float x\nproperty float y\nproperty float z\n"

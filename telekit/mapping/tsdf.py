@@ -97,12 +97,12 @@ class TsdfLayer:
     def decay(self, factor: float) -> None:
         """Scale all weights by ``factor``; voxels whose weight falls below 1e-3 become unknown."""
         self.weight.mul_(factor)
-        self.weight[self.weight < 1e-3] = 0.0
+        self.weight.masked_fill_(self.weight < 1e-3, 0.0)
 
     def integrate(self, depth_m: torch.Tensor | np.ndarray, intrinsics: PinholeIntrinsics,
                   world_T_camera: np.ndarray, pixel_mask: torch.Tensor | np.ndarray | None = None,
-                  masked_mode: str = PIXELS_ALL, only_masked: bool = False) -> int:
-        """Fuse one depth image; returns the number of voxels updated.
+                  masked_mode: str = PIXELS_ALL, only_masked: bool = False) -> None:
+        """Fuse one depth image (no host synchronisation on CUDA).
 
         Args:
             depth_m: (H, W) metres along the optical axis, 0 = no return.
@@ -139,7 +139,7 @@ class TsdfLayer:
             if masked_mode == PIXELS_FREE_ONLY:
                 update &= ~masked | (sdf >= self.truncation_m)
         elif only_masked:
-            return 0
+            return
         observed = torch.clamp(sdf, max=self.truncation_m)
         w_new = torch.clamp((observed + self.truncation_m) * self._drop_off_scale,
                             min=1e-3, max=1.0) * update
@@ -149,4 +149,3 @@ class TsdfLayer:
         tsdf.copy_(torch.where(update, (tsdf * weight + observed * w_new) / w_sum.clamp(min=1e-6),
                                tsdf))
         weight.copy_(torch.clamp(w_sum, max=self.max_weight))
-        return int(update.sum())

@@ -5,7 +5,9 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import open3d as o3d
 from click.testing import CliRunner
+from mapping_scenes import SAMPLE_SCENE
 from telekit.cli.main import cli
 
 from telekit.assets import asset_path
@@ -43,6 +45,10 @@ def test_map_writes_npz_mesh_and_json_summary(tmp_path):
     assert grid.query(inside_crate)[0] < -0.05
     assert grid.query([[0.6, 0.0, 0.6]])[0] > 0.1
     assert mesh.read_bytes().startswith(b"ply\nformat binary_little_endian 1.0\n")
+    vertices = np.asarray(o3d.io.read_triangle_mesh(str(mesh)).vertices)
+    assert len(vertices) == summary["mesh"]["vertices"]
+    error = np.abs(np.min([shape.sdf(vertices) for shape in SAMPLE_SCENE], axis=0))
+    assert np.median(error) < 0.01 and np.percentile(error, 95) < 0.03
 
 
 def test_map_with_bounds_and_table_output(tmp_path):
