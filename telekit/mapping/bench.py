@@ -143,6 +143,7 @@ def bench_map(repeats: int = 20, threads: int = 2, device: str = "cpu", seed: in
         "device": device,
         "threads": {"torch": torch.get_num_threads(),
                     "open3d_omp": int(os.environ["OMP_NUM_THREADS"])},
+        "load_average_1min": round(os.getloadavg()[0], 2),  # the machine may be shared
         "cameras": 3, "image_size": [k.width, k.height], "image_sets": repeats,
         "workspace": {"min_m": list(config.workspace_min_world_m),
                       "max_m": list(config.workspace_max_world_m),

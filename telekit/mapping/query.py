@@ -46,15 +46,25 @@ class TorchDistanceField:
     stamp_s: float = 0.0
 
     def __post_init__(self) -> None:
-        nx, ny, nz = self.sdf_m.shape
+        # Corner-packed copy: row c holds the 8 samples of cell c (x slowest, then y, z), so a
+        # query gathers one contiguous row instead of 8 scattered values. 8× the grid's memory.
+        shape = self.sdf_m.shape
         device = self.sdf_m.device
-        step = torch.tensor([min(nx - 1, 1) * ny * nz, min(ny - 1, 1) * nz, min(nz - 1, 1)],
-                            device=device)
-        bits = torch.tensor([[dx, dy, dz] for dx in (0, 1) for dy in (0, 1) for dz in (0, 1)],
-                            device=device)
-        object.__setattr__(self, "_upper", torch.tensor([nx - 1, ny - 1, nz - 1], device=device,
+        lower = [torch.arange(max(n - 1, 1), device=device) for n in shape]
+        upper = [torch.clamp(i + 1, max=n - 1) for i, n in zip(lower, shape, strict=True)]
+        corners = []
+        for ix in (lower[0], upper[0]):
+            for iy in (lower[1], upper[1]):
+                for iz in (lower[2], upper[2]):
+                    corners.append(self.sdf_m[ix][:, iy][:, :, iz])
+        cells = [max(n - 1, 1) for n in shape]
+        object.__setattr__(self, "_packed", torch.stack(corners, dim=-1).reshape(-1, 8))
+        object.__setattr__(self, "_cell_strides",
+                           torch.tensor([cells[1] * cells[2], cells[2], 1], device=device))
+        object.__setattr__(self, "_upper", torch.tensor([n - 1 for n in shape], device=device,
                                                         dtype=self.sdf_m.dtype))
-        object.__setattr__(self, "_corner_offsets", bits @ step)                # (8,)
+        object.__setattr__(self, "_upper_cell", torch.tensor([c - 1 for c in cells],
+                                                             device=device, dtype=self.sdf_m.dtype))
 
     @classmethod
     def from_grid(cls, grid: DistanceGrid, device: torch.device | str = "cpu",
@@ -68,46 +78,37 @@ class TorchDistanceField:
 
     def distance(self, points_world_m: torch.Tensor) -> torch.Tensor:
         """Trilinear signed distance (...,) at (..., 3) world points."""
-        corners, t, inside = self._corners(points_world_m)
-        cx = corners[..., 0, :, :] * (1 - t[..., 0, None, None]) \
-            + corners[..., 1, :, :] * t[..., 0, None, None]
-        cxy = cx[..., 0, :] * (1 - t[..., 1, None]) + cx[..., 1, :] * t[..., 1, None]
-        d = cxy[..., 0] * (1 - t[..., 2]) + cxy[..., 1] * t[..., 2]
-        return torch.where(inside, d, torch.full_like(d, self.outside_m))
+        corners, t, inside, batch = self._cells(points_world_m)
+        cx = torch.lerp(corners[:, 0], corners[:, 1], t[:, 0:1]).view(-1, 2, 2)   # over x
+        cxy = torch.lerp(cx[:, 0], cx[:, 1], t[:, 1:2])                            # over y
+        d = torch.lerp(cxy[:, 0], cxy[:, 1], t[:, 2])                              # over z
+        return torch.where(inside, d, self.outside_m).reshape(batch)
 
     def distance_and_gradient(self, points_world_m: torch.Tensor
                               ) -> tuple[torch.Tensor, torch.Tensor]:
         """Signed distance (...,) and its gradient (..., 3) w.r.t. the world points."""
-        corners, t, inside = self._corners(points_world_m)
-        tx, ty, tz = t[..., 0, None, None], t[..., 1, None], t[..., 2]
-        cx = corners[..., 0, :, :] * (1 - tx) + corners[..., 1, :, :] * tx       # (..., 2, 2)
-        dcx = corners[..., 1, :, :] - corners[..., 0, :, :]                     # ∂cx/∂tx
-        cxy = cx[..., 0, :] * (1 - ty) + cx[..., 1, :] * ty                     # (..., 2)
-        dcxy_dx = dcx[..., 0, :] * (1 - ty) + dcx[..., 1, :] * ty
-        dcxy_dy = cx[..., 1, :] - cx[..., 0, :]
-        d = cxy[..., 0] * (1 - tz) + cxy[..., 1] * tz
-
-        def along_z(pair: torch.Tensor) -> torch.Tensor:
-            return pair[..., 0] * (1 - tz) + pair[..., 1] * tz
-
-        grad = torch.stack([along_z(dcxy_dx), along_z(dcxy_dy), cxy[..., 1] - cxy[..., 0]],
-                           dim=-1) / self.voxel_size_m
-        d = torch.where(inside, d, torch.full_like(d, self.outside_m))
-        grad = torch.where(inside[..., None], grad, torch.zeros_like(grad))
+        corners, t, inside, batch = self._cells(points_world_m)
+        tx, ty, tz = t[:, 0:1], t[:, 1:2], t[:, 2:3]
+        cx = torch.lerp(corners[:, 0], corners[:, 1], tx).view(-1, 2, 2)           # (N, y, z)
+        dcx_dx = (corners[:, 1] - corners[:, 0]).view(-1, 2, 2)
+        cxy = torch.lerp(cx[:, 0], cx[:, 1], ty)                                   # (N, z)
+        pairs = torch.stack([torch.lerp(dcx_dx[:, 0], dcx_dx[:, 1], ty),           # ∂/∂x
+                             cx[:, 1] - cx[:, 0],                                  # ∂/∂y
+                             cxy], dim=1)                                          # (N, 3, z)
+        along_z = torch.lerp(pairs[..., 0], pairs[..., 1], tz)                     # (N, 3)
+        d = torch.where(inside, along_z[:, 2], self.outside_m).reshape(batch)
+        grad = torch.cat([along_z[:, :2], (cxy[:, 1:2] - cxy[:, 0:1])], dim=1) / self.voxel_size_m
+        grad = torch.where(inside[:, None], grad, 0.0).reshape(*batch, 3)
         return d, grad
 
-    def _corners(self, points_world_m: torch.Tensor
-                 ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        """Corner samples (..., 2, 2, 2), fractional offsets (..., 3), inside mask (...)."""
+    def _cells(self, points_world_m: torch.Tensor
+               ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Size]:
+        """Corner rows (N, 2, 4), offsets in the cell (N, 3), inside mask (N,), batch shape."""
         points = torch.as_tensor(points_world_m, device=self.sdf_m.device, dtype=self.sdf_m.dtype)
-        _, ny, nz = self.sdf_m.shape
-        upper = self._upper
-        g = (points - self.origin_world_m) / self.voxel_size_m
-        inside = ((g >= -1e-6) & (g <= upper + 1e-6)).all(dim=-1)  # round-off at the faces
-        g = torch.minimum(torch.clamp(g, min=0), upper)
-        i0 = torch.minimum(torch.floor(g).detach(), torch.clamp(upper - 1, min=0))
-        t = g - i0
-        i0 = i0.long()
-        base = (i0[..., 0] * ny + i0[..., 1]) * nz + i0[..., 2]
-        corners = self.sdf_m.reshape(-1)[base[..., None] + self._corner_offsets]
-        return corners.reshape(*base.shape, 2, 2, 2), t, inside
+        batch = points.shape[:-1]
+        g = (points.reshape(-1, 3) - self.origin_world_m) / self.voxel_size_m
+        inside = ((g >= -1e-6) & (g <= self._upper + 1e-6)).all(dim=-1)  # round-off at faces
+        i0 = torch.minimum(torch.floor(g).detach().clamp(min=0), self._upper_cell)
+        t = torch.clamp(g - i0, 0.0, 1.0)
+        cell = (i0.long() * self._cell_strides).sum(dim=-1)
+        return self._packed.index_select(0, cell).view(-1, 2, 4), t, inside, batch
