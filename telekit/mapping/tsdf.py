@@ -27,6 +27,7 @@ __all__ = ["VoxelGridSpec", "TsdfLayer", "PIXELS_ALL", "PIXELS_FREE_ONLY"]
 #: Integration modes for the pixels selected by a mask.
 PIXELS_ALL = "all"
 PIXELS_FREE_ONLY = "free_only"
+_CPU_BLOCK = 16384  # voxels per block on CPU, below torch's 32768-element parallel grain
 
 
 @dataclass(frozen=True)
@@ -84,7 +85,8 @@ class TsdfLayer:
         self.min_range_m = float(min_range_m)
         self.device = torch.device(device)
         self.dtype = dtype
-        self._centres = spec.voxel_centres(self.device, dtype)
+        self._centres_xyz = spec.voxel_centres(self.device, dtype).T.contiguous()  # (3, N)
+        self.num_voxels = spec.num_voxels
         # drop-off: weight 1 down to one voxel behind the surface, 0 at τ behind it
         self._drop_off_scale = 1.0 / max(self.truncation_m - spec.voxel_size_m, 1e-6)
         self.tsdf_m = torch.full(spec.shape, self.truncation_m, device=self.device, dtype=dtype)
@@ -102,7 +104,7 @@ class TsdfLayer:
     def integrate(self, depth_m: torch.Tensor | np.ndarray, intrinsics: PinholeIntrinsics,
                   world_T_camera: np.ndarray, pixel_mask: torch.Tensor | np.ndarray | None = None,
                   masked_mode: str = PIXELS_ALL, only_masked: bool = False) -> None:
-        """Fuse one depth image (no host synchronisation on CUDA).
+        """Fuse one depth image.
 
         Args:
             depth_m: (H, W) metres along the optical axis, 0 = no return.
@@ -118,34 +120,53 @@ class TsdfLayer:
         if (height, width) != (intrinsics.height, intrinsics.width):
             raise ValueError(f"depth image {width}x{height} does not match the intrinsics "
                              f"{intrinsics.width}x{intrinsics.height}")
+        if only_masked and pixel_mask is None:
+            return
         camera_T_world = torch.as_tensor(invert_transform(np.asarray(world_T_camera, float)),
                                          device=self.device, dtype=self.dtype)
-        # Dense, branch-free over all voxels (no host sync: the same code suits CUDA).
-        p_camera = torch.addmm(camera_T_world[:3, 3], self._centres, camera_T_world[:3, :3].T)
-        x, y, z = p_camera.unbind(dim=1)
+        mask = None if pixel_mask is None else \
+            torch.as_tensor(pixel_mask, device=self.device).reshape(-1).bool()
+        # On CPU, blocks below torch's parallel grain keep every op on one thread: cheap at
+        # this size and immune to a busy machine (a 2-thread barrier stalls when cores are
+        # oversubscribed). On CUDA the whole grid is one block (one host sync: the culling).
+        block = self.num_voxels if self.device.type != "cpu" else _CPU_BLOCK
+        for start in range(0, self.num_voxels, block):
+            self._integrate_block(slice(start, start + block), depth.reshape(-1), width, height,
+                                  intrinsics, camera_T_world, mask, masked_mode, only_masked)
+
+    def _integrate_block(self, block: slice, depth: torch.Tensor, width: int, height: int,
+                         intrinsics: PinholeIntrinsics, camera_T_world: torch.Tensor,
+                         mask: torch.Tensor | None, masked_mode: str, only_masked: bool) -> None:
+        """Update the voxels ``block``: project, cull to the frustum and range, fuse the rest."""
+        cx, cy, cz = self._centres_xyz[:, block]
+        r, t = camera_T_world[:3, :3], camera_T_world[:3, 3]
+        x = cx * r[0, 0] + cy * r[0, 1] + cz * r[0, 2] + t[0]
+        y = cx * r[1, 0] + cy * r[1, 1] + cz * r[1, 2] + t[1]
+        z = cx * r[2, 0] + cy * r[2, 1] + cz * r[2, 2] + t[2]
         inv_z = 1.0 / torch.clamp(z, min=self.min_range_m)
         u = x * inv_z * intrinsics.fx + (intrinsics.cx + 0.5)  # +0.5: truncation rounds
         v = y * inv_z * intrinsics.fy + (intrinsics.cy + 0.5)
         valid = (z > self.min_range_m) & (u >= 0) & (u < width) & (v >= 0) & (v < height)
         valid &= (x * x + y * y + z * z) <= self.max_range_m ** 2
-        pixel = (v.clamp(0, height - 1).long() * width + u.clamp(0, width - 1).long())
-        measured = depth.reshape(-1)[pixel]
+        index = torch.nonzero(valid).squeeze(1)
+        pixel = v[index].long() * width + u[index].long()
+        z = z[index]
+        measured = depth[pixel]
         sdf = measured - z
-        update = valid & (measured >= self.min_range_m) & (sdf >= -self.truncation_m)
-        if pixel_mask is not None:
-            masked = torch.as_tensor(pixel_mask, device=self.device).reshape(-1)[pixel].bool()
+        update = (measured >= self.min_range_m) & (sdf >= -self.truncation_m)
+        if mask is not None:
+            masked = mask[pixel]
             if only_masked:
                 update &= masked
             if masked_mode == PIXELS_FREE_ONLY:
                 update &= ~masked | (sdf >= self.truncation_m)
-        elif only_masked:
-            return
         observed = torch.clamp(sdf, max=self.truncation_m)
         w_new = torch.clamp((observed + self.truncation_m) * self._drop_off_scale,
                             min=1e-3, max=1.0) * update
-        tsdf = self.tsdf_m.view(-1)
-        weight = self.weight.view(-1)
-        w_sum = weight + w_new
-        tsdf.copy_(torch.where(update, (tsdf * weight + observed * w_new) / w_sum.clamp(min=1e-6),
-                               tsdf))
-        weight.copy_(torch.clamp(w_sum, max=self.max_weight))
+        index = index + block.start
+        tsdf, weight = self.tsdf_m.view(-1), self.weight.view(-1)
+        w_old = weight[index]
+        w_sum = w_old + w_new
+        tsdf[index] = torch.where(update, (tsdf[index] * w_old + observed * w_new)
+                                  / w_sum.clamp(min=1e-6), tsdf[index])
+        weight[index] = torch.clamp(w_sum, max=self.max_weight)
