@@ -87,7 +87,8 @@ class Mapper:
         return self._revision
 
     def integrate(self, frames: Sequence[CameraFrame],
-                  masks: Sequence[np.ndarray | None] | Mapping[str, np.ndarray] | None = None
+                  masks: Sequence[np.ndarray | None] | Mapping[str, np.ndarray] | None = None,
+                  exclude: Sequence[np.ndarray | None] | Mapping[str, np.ndarray] | None = None
                   ) -> None:
         """Fuse one image set (any number of posed cameras) into the layers.
 
@@ -96,20 +97,21 @@ class Mapper:
             masks: per-frame (H, W) bool target masks, aligned with ``frames`` or keyed by camera
                 name; None (or a None entry) when a camera sees no target. When any mask yields a
                 target box, it replaces the previous one (union over this call's cameras).
+            exclude: per-frame (H, W) bool masks of pixels that belong in no layer, typically the
+                robot itself (:func:`telekit.mapping.self_filter.self_filter_mask`); they only
+                carve free space in front of them.
         """
-        if isinstance(masks, Mapping):
-            masks = [masks.get(frame.camera) for frame in frames]
-        masks = list(masks) if masks is not None else [None] * len(frames)
-        if len(masks) != len(frames):
-            raise ValueError(f"{len(masks)} masks for {len(frames)} frames")
+        masks = self._per_frame(frames, masks, "masks")
+        exclude = self._per_frame(frames, exclude, "exclude masks")
         with self._lock:
             self.dynamic.decay(self.config.dynamic_weight_decay)
             box = None
-            for frame, mask in zip(frames, masks, strict=True):
+            for frame, mask, excluded in zip(frames, masks, exclude, strict=True):
                 self.integrate_depth(frame.depth_m, frame.intrinsics, frame.world_T_camera, mask,
-                                     frame.stamp_s)
+                                     frame.stamp_s, excluded)
                 if mask is not None:
-                    frame_box = target_box_from_mask(frame.depth_m, mask, frame.intrinsics,
+                    target = mask if excluded is None else mask & ~excluded
+                    frame_box = target_box_from_mask(frame.depth_m, target, frame.intrinsics,
                                                      frame.world_T_camera, self.config)
                     if frame_box is not None:
                         box = frame_box if box is None else box.union(frame_box)
@@ -117,15 +119,31 @@ class Mapper:
                 self.target_box = box
             self._revision += 1
 
+    @staticmethod
+    def _per_frame(frames: Sequence[CameraFrame], masks, what: str) -> list:
+        if isinstance(masks, Mapping):
+            return [masks.get(frame.camera) for frame in frames]
+        masks = list(masks) if masks is not None else [None] * len(frames)
+        if len(masks) != len(frames):
+            raise ValueError(f"{len(masks)} {what} for {len(frames)} frames")
+        return masks
+
     def integrate_depth(self, depth_m: np.ndarray | torch.Tensor, intrinsics: PinholeIntrinsics,
                         world_T_camera: np.ndarray, mask: np.ndarray | None = None,
-                        stamp_s: float = 0.0) -> None:
-        """Fuse one depth image: unmasked pixels → static; masked → dynamic (+ free in static)."""
+                        stamp_s: float = 0.0, exclude: np.ndarray | None = None) -> None:
+        """Fuse one depth image: unmasked pixels → static; masked → dynamic (+ free in static);
+        excluded pixels → free space in front of them only."""
         depth = torch.as_tensor(depth_m, device=self.static.device)
+        static_free_only = mask if exclude is None else (
+            exclude if mask is None else np.asarray(mask, bool) | np.asarray(exclude, bool))
         with self._lock:
-            self.static.integrate(depth, intrinsics, world_T_camera, mask, PIXELS_FREE_ONLY)
+            self.static.integrate(depth, intrinsics, world_T_camera, static_free_only,
+                                  PIXELS_FREE_ONLY)
             if mask is not None:
-                self.dynamic.integrate(depth, intrinsics, world_T_camera, mask, only_masked=True)
+                target = mask if exclude is None else np.asarray(mask, bool) & ~np.asarray(
+                    exclude, bool)
+                self.dynamic.integrate(depth, intrinsics, world_T_camera, target,
+                                       only_masked=True)
             self._stamp_s = max(self._stamp_s, float(stamp_s))
             self._revision += 1
 

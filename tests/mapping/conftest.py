@@ -25,9 +25,9 @@ def render_frames(scene, poses, intrinsics=INTRINSICS):
     return frames
 
 
-def fuse(frames, config=None, masks=None, device="cpu"):
+def fuse(frames, config=None, masks=None, device="cpu", exclude=None):
     mapper = Mapper(config or MapperConfig(), device=device)
-    mapper.integrate(frames, masks)
+    mapper.integrate(frames, masks, exclude)
     return mapper
 
 

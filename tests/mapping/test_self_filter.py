@@ -1,0 +1,66 @@
+"""The robot's own pixels (self-filter) stay out of both layers and only carve free space."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+from conftest import fuse, render_frames
+from mapping_scenes import Box, Plane, Scene, Sphere, look_at
+
+from telekit.mapping.config import MapperConfig
+from telekit.mapping.self_filter import self_filter_mask
+
+WALL = Box((1.1, 0.0, 0.6), (0.05, 0.4, 0.4))
+ARM_SPHERES_CENTRES = np.array([[0.55 + 0.06 * i, 0.0, 0.6] for i in range(6)])
+ARM_SPHERES_RADII = np.full(6, 0.05)
+ARM = tuple(Sphere(tuple(c), r, rgba=(0.9, 0.8, 0.1, 1.0))
+            for c, r in zip(ARM_SPHERES_CENTRES, ARM_SPHERES_RADII, strict=True))
+SHAPES = (Plane(0.0), WALL, *ARM)
+ARM_INDICES = [SHAPES.index(s) for s in ARM]
+CONFIG = MapperConfig(workspace_min_world_m=(0.0, -0.8, -0.1),
+                      workspace_max_world_m=(1.6, 0.8, 1.2))
+EYES = ((0.2, 0.0, 0.9), (0.2, 0.35, 0.7), (0.2, -0.35, 0.7))
+ARM_POINT = ARM_SPHERES_CENTRES[2]
+WALL_POINT = np.array([1.1, 0.2, 0.8])
+
+
+@pytest.fixture(scope="module")
+def frames():
+    with Scene(SHAPES) as scene:
+        return render_frames(scene, [look_at(eye, (1.0, 0.0, 0.5)) for eye in EYES])
+
+
+def _masks(frames):
+    return [self_filter_mask(f.depth_m, f.intrinsics, f.world_T_camera, ARM_SPHERES_CENTRES,
+                             ARM_SPHERES_RADII) for f in frames]
+
+
+def test_self_filter_matches_the_robot_pixels(frames):
+    for frame, mask in zip(frames, _masks(frames), strict=True):
+        robot = np.isin(frame.segmentation, ARM_INDICES)
+        assert robot.sum() > 100
+        assert (mask & robot).sum() >= 0.98 * robot.sum()
+        assert (mask & ~robot).sum() <= 0.2 * robot.sum()  # a thin rim of the margin
+
+
+def test_excluded_robot_is_no_obstacle_but_the_wall_is(frames):
+    unfiltered = fuse(frames, CONFIG).publish()
+    assert unfiltered.query(ARM_POINT[None])[0] < 0
+    mapper = fuse(frames, CONFIG, exclude=_masks(frames))
+    grid = mapper.publish()
+    assert grid.query(ARM_POINT[None])[0] > 0
+    assert grid.query(WALL_POINT[None])[0] < 0
+    assert mapper.dynamic.weight.sum() == 0 and mapper.target_box is None
+
+
+def test_exclusion_wins_over_a_target_mask(frames):
+    wall_index = SHAPES.index(WALL)
+    overlapping = [np.isin(f.segmentation, [wall_index, *ARM_INDICES]) for f in frames]
+    mapper = fuse(frames, CONFIG, masks=overlapping, exclude=_masks(frames))
+    assert not mapper.target_box.contains(ARM_POINT)
+    occupied = (mapper.dynamic.weight > 0) & (mapper.dynamic.tsdf_m <= 0)
+    centres = mapper.spec.voxel_centres().reshape(*mapper.spec.shape, 3)
+    near_arm = (centres - torch.as_tensor(ARM_POINT, dtype=centres.dtype)).norm(dim=-1) < 0.06
+    near_wall = (centres[..., 0] - WALL.centre_m[0]).abs() < 0.1
+    assert not occupied[near_arm].any() and occupied[near_wall].any()
