@@ -122,8 +122,7 @@ class TsdfLayer:
                              f"{intrinsics.width}x{intrinsics.height}")
         if only_masked and pixel_mask is None:
             return
-        camera_T_world = torch.as_tensor(invert_transform(np.asarray(world_T_camera, float)),
-                                         device=self.device, dtype=self.dtype)
+        camera_T_world = invert_transform(np.asarray(world_T_camera, float))
         mask = None if pixel_mask is None else \
             torch.as_tensor(pixel_mask, device=self.device).reshape(-1).bool()
         # On CPU, blocks below torch's parallel grain keep every op on one thread: cheap at
@@ -135,27 +134,30 @@ class TsdfLayer:
                                   intrinsics, camera_T_world, mask, masked_mode, only_masked)
 
     def _integrate_block(self, block: slice, depth: torch.Tensor, width: int, height: int,
-                         intrinsics: PinholeIntrinsics, camera_T_world: torch.Tensor,
+                         intrinsics: PinholeIntrinsics, camera_T_world: np.ndarray,
                          mask: torch.Tensor | None, masked_mode: str, only_masked: bool) -> None:
         """Update the voxels ``block``: project, cull to the frustum and range, fuse the rest."""
         cx, cy, cz = self._centres_xyz[:, block]
-        r, t = camera_T_world[:3, :3], camera_T_world[:3, 3]
-        x = cx * r[0, 0] + cy * r[0, 1] + cz * r[0, 2] + t[0]
-        y = cx * r[1, 0] + cy * r[1, 1] + cz * r[1, 2] + t[1]
-        z = cx * r[2, 0] + cy * r[2, 1] + cz * r[2, 2] + t[2]
+        (r00, r01, r02, t0), (r10, r11, r12, t1), (r20, r21, r22, t2) = \
+            camera_T_world[:3].tolist()  # Python scalars: no per-element tensor ops
+        x = cx * r00 + cy * r01 + cz * r02 + t0
+        y = cx * r10 + cy * r11 + cz * r12 + t1
+        z = cx * r20 + cy * r21 + cz * r22 + t2
         inv_z = 1.0 / torch.clamp(z, min=self.min_range_m)
         u = x * inv_z * intrinsics.fx + (intrinsics.cx + 0.5)  # +0.5: truncation rounds
         v = y * inv_z * intrinsics.fy + (intrinsics.cy + 0.5)
         valid = (z > self.min_range_m) & (u >= 0) & (u < width) & (v >= 0) & (v < height)
         valid &= (x * x + y * y + z * z) <= self.max_range_m ** 2
         index = torch.nonzero(valid).squeeze(1)
-        pixel = v[index].long() * width + u[index].long()
-        z = z[index]
-        measured = depth[pixel]
+        # index_select / index_copy_ rather than advanced indexing: the latter goes parallel
+        # even for small tensors and stalls on a busy machine
+        pixel = v.index_select(0, index).long() * width + u.index_select(0, index).long()
+        z = z.index_select(0, index)
+        measured = depth.index_select(0, pixel)
         sdf = measured - z
         update = (measured >= self.min_range_m) & (sdf >= -self.truncation_m)
         if mask is not None:
-            masked = mask[pixel]
+            masked = mask.index_select(0, pixel)
             if only_masked:
                 update &= masked
             if masked_mode == PIXELS_FREE_ONLY:
@@ -165,8 +167,8 @@ class TsdfLayer:
                             min=1e-3, max=1.0) * update
         index = index + block.start
         tsdf, weight = self.tsdf_m.view(-1), self.weight.view(-1)
-        w_old = weight[index]
+        w_old, t_old = weight.index_select(0, index), tsdf.index_select(0, index)
         w_sum = w_old + w_new
-        tsdf[index] = torch.where(update, (tsdf[index] * w_old + observed * w_new)
-                                  / w_sum.clamp(min=1e-6), tsdf[index])
-        weight[index] = torch.clamp(w_sum, max=self.max_weight)
+        tsdf.index_copy_(0, index, torch.where(update, (t_old * w_old + observed * w_new)
+                                               / w_sum.clamp(min=1e-6), t_old))
+        weight.index_copy_(0, index, torch.clamp(w_sum, max=self.max_weight))
