@@ -46,8 +46,8 @@ class TorchDistanceField:
     stamp_s: float = 0.0
 
     def __post_init__(self) -> None:
-        # Corner-packed copy: row c holds the 8 samples of cell c (x slowest, then y, z), so a
-        # query gathers one contiguous row instead of 8 scattered values. 8× the grid's memory.
+        # Corner-packed copy: column c holds the 8 samples of cell c (corner bits x, y, z), so a
+        # query gathers 8 contiguous rows with one index_select. 8× the grid's memory.
         shape = self.sdf_m.shape
         device = self.sdf_m.device
         lower = [torch.arange(max(n - 1, 1), device=device) for n in shape]
@@ -58,7 +58,7 @@ class TorchDistanceField:
                 for iz in (lower[2], upper[2]):
                     corners.append(self.sdf_m[ix][:, iy][:, :, iz])
         cells = [max(n - 1, 1) for n in shape]
-        object.__setattr__(self, "_packed", torch.stack(corners, dim=-1).reshape(-1, 8))
+        object.__setattr__(self, "_packed", torch.stack(corners).reshape(8, -1))  # (8, cells)
         object.__setattr__(self, "_cell_strides",
                            torch.tensor([cells[1] * cells[2], cells[2], 1], device=device))
         object.__setattr__(self, "_upper", torch.tensor([n - 1 for n in shape], device=device,
@@ -78,37 +78,37 @@ class TorchDistanceField:
 
     def distance(self, points_world_m: torch.Tensor) -> torch.Tensor:
         """Trilinear signed distance (...,) at (..., 3) world points."""
-        corners, t, inside, batch = self._cells(points_world_m)
-        cx = torch.lerp(corners[:, 0], corners[:, 1], t[:, 0:1]).view(-1, 2, 2)   # over x
-        cxy = torch.lerp(cx[:, 0], cx[:, 1], t[:, 1:2])                            # over y
-        d = torch.lerp(cxy[:, 0], cxy[:, 1], t[:, 2])                              # over z
+        c, (tx, ty, tz), inside, batch = self._cells(points_world_m)
+        cx = c[:4] + (c[4:] - c[:4]) * tx                  # (4, N): corners (y, z) after x
+        cxy = cx[:2] + (cx[2:] - cx[:2]) * ty              # (2, N): corners z after y
+        d = cxy[0] + (cxy[1] - cxy[0]) * tz
         return torch.where(inside, d, self.outside_m).reshape(batch)
 
     def distance_and_gradient(self, points_world_m: torch.Tensor
                               ) -> tuple[torch.Tensor, torch.Tensor]:
         """Signed distance (...,) and its gradient (..., 3) w.r.t. the world points."""
-        corners, t, inside, batch = self._cells(points_world_m)
-        tx, ty, tz = t[:, 0:1], t[:, 1:2], t[:, 2:3]
-        cx = torch.lerp(corners[:, 0], corners[:, 1], tx).view(-1, 2, 2)           # (N, y, z)
-        dcx_dx = (corners[:, 1] - corners[:, 0]).view(-1, 2, 2)
-        cxy = torch.lerp(cx[:, 0], cx[:, 1], ty)                                   # (N, z)
-        pairs = torch.stack([torch.lerp(dcx_dx[:, 0], dcx_dx[:, 1], ty),           # ∂/∂x
-                             cx[:, 1] - cx[:, 0],                                  # ∂/∂y
-                             cxy], dim=1)                                          # (N, 3, z)
-        along_z = torch.lerp(pairs[..., 0], pairs[..., 1], tz)                     # (N, 3)
-        d = torch.where(inside, along_z[:, 2], self.outside_m).reshape(batch)
-        grad = torch.cat([along_z[:, :2], (cxy[:, 1:2] - cxy[:, 0:1])], dim=1) / self.voxel_size_m
+        c, (tx, ty, tz), inside, batch = self._cells(points_world_m)
+        dx = c[4:] - c[:4]                                 # (4, N) ∂/∂tx per (y, z) corner
+        cx = c[:4] + dx * tx
+        dy = cx[2:] - cx[:2]                               # (2, N) ∂/∂ty per z corner
+        cxy = cx[:2] + dy * ty
+        dxy = dx[:2] + (dx[2:] - dx[:2]) * ty              # (2, N) ∂/∂tx per z corner
+        dz = cxy[1] - cxy[0]
+        d = cxy[0] + dz * tz
+        grad = torch.stack([dxy[0] + (dxy[1] - dxy[0]) * tz, dy[0] + (dy[1] - dy[0]) * tz, dz],
+                           dim=-1) / self.voxel_size_m
+        d = torch.where(inside, d, self.outside_m).reshape(batch)
         grad = torch.where(inside[:, None], grad, 0.0).reshape(*batch, 3)
         return d, grad
 
     def _cells(self, points_world_m: torch.Tensor
                ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Size]:
-        """Corner rows (N, 2, 4), offsets in the cell (N, 3), inside mask (N,), batch shape."""
+        """Corner samples (8, N), offsets in the cell (3, N), inside mask (N,), batch shape."""
         points = torch.as_tensor(points_world_m, device=self.sdf_m.device, dtype=self.sdf_m.dtype)
         batch = points.shape[:-1]
         g = (points.reshape(-1, 3) - self.origin_world_m) / self.voxel_size_m
         inside = ((g >= -1e-6) & (g <= self._upper + 1e-6)).all(dim=-1)  # round-off at faces
         i0 = torch.minimum(torch.floor(g).detach().clamp(min=0), self._upper_cell)
-        t = torch.clamp(g - i0, 0.0, 1.0)
+        t = torch.clamp(g - i0, 0.0, 1.0).T.contiguous()
         cell = (i0.long() * self._cell_strides).sum(dim=-1)
-        return self._packed.index_select(0, cell).view(-1, 2, 4), t, inside, batch
+        return self._packed.index_select(1, cell), t, inside, batch
