@@ -131,7 +131,7 @@ def bench_map_command(repeats, threads, device, as_json):
         click.echo(json.dumps(result, indent=2))
         return
     table = Table(title=f"map benchmark ({result['workspace']['shape']} voxels of "
-                        f"{result['workspace']['voxel_size_m']} m, {threads} threads, "
+                        f"{result['workspace']['voxel_size_m']} m, threads={threads}, "
                         f"{result['device']})")
     for column in ("stage", "median ms", "p95 ms"):
         table.add_column(column)
