@@ -50,6 +50,7 @@ def map_command(recording, voxel_m, max_range_m, out_path, mesh_path, bounds, ma
                 as_json):
     """Build a TSDF + ESDF map from a recorded RGB-D sequence (TUM layout, one or more cameras)."""
     from telekit.errors import UserError
+    from telekit.mapping.mapper import torch_device
     from telekit.mapping.offline import (
         map_recording,
         parse_float_list,
@@ -63,6 +64,7 @@ def map_command(recording, voxel_m, max_range_m, out_path, mesh_path, bounds, ma
             raise UserError(f"{name} must be positive, got {value}")
     if depth_scale is not None and not depth_scale > 0:
         raise UserError(f"--depth-scale must be positive, got {depth_scale}")
+    torch_device(device)
     for path in filter(None, (out_path, mesh_path)):
         if not Path(path).resolve().parent.is_dir():
             raise UserError(f"{path}: the output folder does not exist")
@@ -123,9 +125,11 @@ def bench_map_command(repeats, threads, device, as_json):
     """Time TSDF integration (3 × 320×240 cameras) and ESDF updates next to Open3D."""
     from telekit.errors import UserError
     from telekit.mapping.bench import bench_map
+    from telekit.mapping.mapper import torch_device
 
     if repeats < 1 or threads < 1:
         raise UserError("--repeats and --threads must be at least 1")
+    torch_device(device)
     result = bench_map(repeats=repeats, threads=threads, device=device)
     if as_json:
         click.echo(json.dumps(result, indent=2))

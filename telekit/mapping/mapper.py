@@ -20,6 +20,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 import torch
 
+from telekit.errors import UserError
 from telekit.geometry.camera import PinholeIntrinsics, deproject_pixels
 from telekit.geometry.distance_grid import DistanceGrid
 from telekit.geometry.transforms import transform_points
@@ -28,7 +29,20 @@ from telekit.mapping.esdf import AlignedBox, occupancy_from_tsdf, signed_distanc
 from telekit.mapping.tsdf import PIXELS_FREE_ONLY, TsdfLayer, VoxelGridSpec
 from telekit.robot.interface import CameraFrame
 
-__all__ = ["Mapper", "MapPublisher", "target_box_from_mask"]
+__all__ = ["Mapper", "MapPublisher", "target_box_from_mask", "torch_device"]
+
+
+def torch_device(name: str) -> torch.device:
+    """Parse a device name ("cpu", "cuda", "cuda:1"); a UserError when it is unusable here."""
+    try:
+        device = torch.device(name)
+    except RuntimeError:
+        raise UserError(f"--device: {name!r} is not a torch device (cpu, cuda, cuda:N)") from None
+    if device.type == "cuda" and not torch.cuda.is_available():
+        raise UserError(f"--device {name}: CUDA is not available in this torch build/machine")
+    if device.type not in ("cpu", "cuda"):
+        raise UserError(f"--device {name}: only cpu and cuda are supported")
+    return device
 
 
 def target_box_from_mask(depth_m: np.ndarray, mask: np.ndarray, intrinsics: PinholeIntrinsics,
@@ -200,7 +214,8 @@ class MapPublisher:
     """Publishes the mapper's ESDF at up to ``rate_hz`` in a daemon thread.
 
     Use as a context manager (or ``start``/``stop``); read ``mapper.latest`` or ``latest`` at
-    any time. A snapshot is only recomputed when the map changed since the last one.
+    any time. A snapshot is only recomputed when the map changed since the last one. If
+    ``publish`` fails, the thread stops, ``error`` holds the exception and ``stop`` re-raises it.
     """
 
     def __init__(self, mapper: Mapper, rate_hz: float = 10.0) -> None:
@@ -209,6 +224,8 @@ class MapPublisher:
         self.mapper = mapper
         self.period_s = 1.0 / rate_hz
         self.published = 0
+        #: The exception that stopped the thread (re-raised by ``stop``), else None.
+        self.error: Exception | None = None
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
 
@@ -225,10 +242,13 @@ class MapPublisher:
         return self
 
     def stop(self) -> None:
+        """Stop the thread; re-raise the exception that ended it early, if any."""
         if self._thread is not None:
             self._stop.set()
             self._thread.join()
             self._thread = None
+        if self.error is not None:
+            raise self.error
 
     def _run(self) -> None:
         published_revision = -1
@@ -236,7 +256,11 @@ class MapPublisher:
             started = time.monotonic()
             revision = self.mapper.revision
             if revision != published_revision:
-                self.mapper.publish()
+                try:
+                    self.mapper.publish()
+                except Exception as exc:  # surfaced by stop(); the last snapshot stays
+                    self.error = exc
+                    return
                 published_revision = revision
                 self.published += 1
             self._stop.wait(max(0.0, self.period_s - (time.monotonic() - started)))

@@ -123,8 +123,13 @@ class TsdfLayer:
         if only_masked and pixel_mask is None:
             return
         camera_T_world = invert_transform(np.asarray(world_T_camera, float))
-        mask = None if pixel_mask is None else \
-            torch.as_tensor(pixel_mask, device=self.device).reshape(-1).bool()
+        mask = None
+        if pixel_mask is not None:
+            mask = torch.as_tensor(pixel_mask, device=self.device)
+            if tuple(mask.shape) != (height, width):
+                raise ValueError(f"mask shape {tuple(mask.shape)} does not match the depth image "
+                                 f"({height}, {width})")
+            mask = mask.reshape(-1).bool()
         # On CPU, blocks below torch's parallel grain keep every op on one thread: cheap at
         # this size and immune to a busy machine (a 2-thread barrier stalls when cores are
         # oversubscribed). On CUDA the whole grid is one block (one host sync: the culling).

@@ -172,3 +172,8 @@ def test_cuda_mapper_matches_cpu():
         mapper.integrate_depth(_wall(1.0), K, LOOKING_ALONG_X)
         grids.append(mapper.publish())
     np.testing.assert_allclose(grids[0].sdf_m, grids[1].sdf_m, atol=1e-5)
+
+
+def test_mask_shape_mismatch_is_rejected():
+    with pytest.raises(ValueError, match="mask shape"):
+        _layer().integrate(_wall(1.0), K, LOOKING_ALONG_X, np.ones((4, 4), bool))
