@@ -119,3 +119,18 @@ def test_background_publisher_swaps_snapshots(frames):
         second = publisher.latest
     assert second.version > first.version and second.stamp_s >= first.stamp_s
     assert publisher.published >= 2
+
+
+def test_publisher_error_is_raised_on_stop(frames, monkeypatch):
+    mapper = fuse(frames[:1], CONFIG)
+
+    def broken():
+        raise RuntimeError("ESDF failed")
+
+    monkeypatch.setattr(mapper, "publish", broken)
+    publisher = MapPublisher(mapper, rate_hz=50.0).start()
+    deadline = time.monotonic() + 30.0
+    while publisher.error is None and time.monotonic() < deadline:
+        time.sleep(0.01)
+    with pytest.raises(RuntimeError, match="ESDF failed"):
+        publisher.stop()
