@@ -42,12 +42,14 @@ __all__ = ["COMMANDS"]
 @click.option("--unknown", "unknown_policy", type=click.Choice(["free", "obstacle"]),
               default="free", show_default=True,
               help="How never-observed voxels enter the ESDF.")
+@click.option("--stride", type=int, default=1, show_default=True,
+              help="Use every N-th frame of each camera (frames).")
 @click.option("--device", default="cpu", show_default=True,
               help="torch device for integration (cpu, cuda).")
 @click.option("--json", "as_json", is_flag=True, help="Print a JSON summary instead of tables.")
 def map_command(recording, voxel_m, max_range_m, out_path, mesh_path, bounds, margin_m,
-                intrinsics, depth_scale, tolerance_s, truncation_voxels, unknown_policy, device,
-                as_json):
+                intrinsics, depth_scale, tolerance_s, truncation_voxels, unknown_policy, stride,
+                device, as_json):
     """Build a TSDF + ESDF map from a recorded RGB-D sequence (TUM layout, one or more cameras)."""
     from telekit.errors import UserError
     from telekit.mapping.mapper import torch_device
@@ -73,16 +75,17 @@ def map_command(recording, voxel_m, max_range_m, out_path, mesh_path, bounds, ma
                   intrinsics=parse_float_list(intrinsics, 4, "--intrinsics") if intrinsics
                   else None, depth_scale=depth_scale, tolerance_s=tolerance_s,
                   truncation_voxels=truncation_voxels, unknown_policy=unknown_policy,
-                  device=device)
+                  device=device, stride=stride)
     if as_json:
         result = map_recording(recording, **kwargs)
     else:
         with Progress("[progress.description]{task.description}", BarColumn(),
                       MofNCompleteColumn(), TimeRemainingColumn(), transient=True,
                       disable=not Console().is_terminal) as progress:
-            task = progress.add_task("integrating", total=None)
-            result = map_recording(recording, **kwargs, on_frame=lambda done, total:
-                                   progress.update(task, completed=done, total=total))
+            task = progress.add_task("reading", total=None)
+            result = map_recording(recording, **kwargs, on_progress=lambda stage, done, total:
+                                   progress.update(task, description=stage, completed=done,
+                                                   total=total))
     save_map_npz(result, out_path)
     summary = result.summary() | {"recording": recording, "out": out_path}
     if mesh_path:

@@ -139,20 +139,22 @@ def _valid_depth(depth: np.ndarray, config: MapperConfig) -> np.ndarray:
     return (depth >= config.min_range_m) & (depth <= config.max_range_m) & np.isfinite(depth)
 
 
-def _observed_bounds(recordings: dict[str, CameraRecording], config: MapperConfig,
-                     margin_m: float) -> tuple[np.ndarray, np.ndarray]:
+def _observed_bounds(recordings: dict[str, CameraRecording], schedule, config: MapperConfig,
+                     margin_m: float, on_progress) -> tuple[np.ndarray, np.ndarray]:
     lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
-    for recording in recordings.values():
-        for index, frame in enumerate(recording.frames):
-            depth = _read_depth(recording, index)[::_BOUNDS_STRIDE, ::_BOUNDS_STRIDE]
-            v, u = np.nonzero(_valid_depth(depth, config))
-            if len(u) == 0:
-                continue
+    for done, (_, name, index) in enumerate(schedule, start=1):
+        recording = recordings[name]
+        frame = recording.frames[index]
+        depth = _read_depth(recording, index)[::_BOUNDS_STRIDE, ::_BOUNDS_STRIDE]
+        v, u = np.nonzero(_valid_depth(depth, config))
+        if len(u):
             uv = np.stack([u, v], axis=-1) * _BOUNDS_STRIDE
             points = transform_points(frame.world_T_camera,
                                       deproject_pixels(recording.intrinsics, uv, depth[v, u]))
             points = np.concatenate([points, frame.world_T_camera[None, :3, 3]])
             lo, hi = np.minimum(lo, points.min(axis=0)), np.maximum(hi, points.max(axis=0))
+        if on_progress is not None:
+            on_progress("bounds", done, len(schedule))
     if not np.all(np.isfinite(lo)):
         raise UserError(f"no frame of the recording has depth between {config.min_range_m} and "
                         f"{config.max_range_m} m (all depth zero, wrong --depth-scale, or "
@@ -165,14 +167,16 @@ def map_recording(path: str | Path, *, voxel_size_m: float = 0.05, max_range_m: 
                   intrinsics: tuple[float, float, float, float] | None = None,
                   depth_scale: float | None = None, tolerance_s: float = 0.02,
                   truncation_voxels: float = 4.0, unknown_policy: str = "free",
-                  device: str = "cpu",
-                  on_frame: Callable[[int, int], None] | None = None) -> RecordingMap:
+                  device: str = "cpu", stride: int = 1,
+                  on_progress: Callable[[str, int, int], None] | None = None) -> RecordingMap:
     """Integrate every posed frame of the recording at ``path``; see the module docstring.
 
     Args:
         bounds: (xmin, ymin, zmin, xmax, ymax, zmax) world box; default observed points ± margin.
         intrinsics: (fx, fy, cx, cy) overriding camera.json (with ``depth_scale``).
-        on_frame: progress callback ``(frames_done, frames_total)``.
+        stride: use every ``stride``-th associated frame of each camera.
+        on_progress: callback ``(stage, frames_done, frames_total)``, stage "bounds" (the first
+            pass, only without ``bounds``) or "integrate".
     """
     started = time.perf_counter()
     recordings = _load(Path(path), intrinsics, depth_scale, tolerance_s)
@@ -184,10 +188,14 @@ def map_recording(path: str | Path, *, voxel_size_m: float = 0.05, max_range_m: 
         if recording.unmatched:
             warnings.append(f"{name}: skipped {recording.unmatched} unmatched list entries "
                             f"(no rgb/depth/pose within {tolerance_s} s)")
+    if stride < 1:
+        raise UserError(f"--stride must be at least 1, got {stride}")
+    schedule = sorted((frame.stamp_s, name, index) for name, recording in recordings.items()
+                      for index, frame in enumerate(recording.frames) if index % stride == 0)
     probe = MapperConfig(voxel_size_m=voxel_size_m, max_range_m=max_range_m,
                          truncation_voxels=truncation_voxels, unknown_policy=unknown_policy)
     if bounds is None:
-        lo, hi = _observed_bounds(recordings, probe, margin_m)
+        lo, hi = _observed_bounds(recordings, schedule, probe, margin_m, on_progress)
     else:
         lo, hi = np.asarray(bounds[:3], float), np.asarray(bounds[3:], float)
         if np.any(lo >= hi):
@@ -203,8 +211,6 @@ def map_recording(path: str | Path, *, voxel_size_m: float = 0.05, max_range_m: 
     mapper = Mapper(config, device=device)
     prepared_s = time.perf_counter() - started
 
-    schedule = sorted((frame.stamp_s, name, index) for name, recording in recordings.items()
-                      for index, frame in enumerate(recording.frames))
     used = dict.fromkeys(recordings, 0)
     empty: list[str] = []
     integrate_ms = []
@@ -220,8 +226,8 @@ def map_recording(path: str | Path, *, voxel_size_m: float = 0.05, max_range_m: 
                                    frame.world_T_camera, stamp_s=stamp_s)
             integrate_ms.append((time.perf_counter() - tick) * 1e3)
             used[name] += 1
-        if on_frame is not None:
-            on_frame(done, len(schedule))
+        if on_progress is not None:
+            on_progress("integrate", done, len(schedule))
     if empty:
         warnings.append(f"skipped {len(empty)} frames without depth in {config.min_range_m}–"
                         f"{max_range_m} m (first: {empty[0]})")

@@ -113,6 +113,7 @@ def test_camera_json_missing_field(recording, tmp_path):
     (["--depth-scale", "-1"], "--depth-scale"),
     (["--bounds", "10,10,10,11,11,11"], "no voxel inside the bounds"),
     (["--device", "gpu0"], "--device"),
+    (["--stride", "0"], "--stride"),
 ])
 def test_bad_flags(flags, fragment, tmp_path):
     result = _map(asset_path("data", "sample_recording"), "--out", tmp_path / "m.npz", *flags)

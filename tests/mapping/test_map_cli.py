@@ -61,6 +61,12 @@ def test_map_with_bounds_and_table_output(tmp_path):
     np.testing.assert_allclose(grid.origin_world_m, [0.25, -0.55, 0.05])
 
 
+def test_stride_uses_every_nth_frame(tmp_path):
+    result = _invoke("map", SAMPLE, "--out", tmp_path / "m.npz", "--stride", "3", "--json")
+    assert json.loads(result.output)["frames_per_camera"] == {"frontleft": 3, "frontright": 3,
+                                                              "hand": 3}
+
+
 def test_bench_map_json(tmp_path):
     result = _invoke("bench", "map", "--json", "--repeats", "2")
     data = json.loads(result.output)
