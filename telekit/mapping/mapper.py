@@ -124,7 +124,8 @@ class Mapper:
                 self.integrate_depth(frame.depth_m, frame.intrinsics, frame.world_T_camera, mask,
                                      frame.stamp_s, excluded)
                 if mask is not None:
-                    target = mask if excluded is None else mask & ~excluded
+                    target = np.asarray(mask, bool) if excluded is None else \
+                        np.asarray(mask, bool) & ~np.asarray(excluded, bool)
                     frame_box = target_box_from_mask(frame.depth_m, target, frame.intrinsics,
                                                      frame.world_T_camera, self.config)
                     if frame_box is not None:
@@ -147,15 +148,17 @@ class Mapper:
                         stamp_s: float = 0.0, exclude: np.ndarray | None = None) -> None:
         """Fuse one depth image: unmasked pixels → static; masked → dynamic (+ free in static);
         excluded pixels → free space in front of them only."""
-        depth = torch.as_tensor(depth_m, device=self.static.device)
+        device = self.static.device
+        depth = torch.as_tensor(depth_m, device=device)
+        mask, exclude = (None if m is None else torch.as_tensor(m, device=device).bool()
+                         for m in (mask, exclude))
         static_free_only = mask if exclude is None else (
-            exclude if mask is None else np.asarray(mask, bool) | np.asarray(exclude, bool))
+            exclude if mask is None else mask | exclude)
         with self._lock:
             self.static.integrate(depth, intrinsics, world_T_camera, static_free_only,
                                   PIXELS_FREE_ONLY)
             if mask is not None:
-                target = mask if exclude is None else np.asarray(mask, bool) & ~np.asarray(
-                    exclude, bool)
+                target = mask if exclude is None else mask & ~exclude
                 self.dynamic.integrate(depth, intrinsics, world_T_camera, target,
                                        only_masked=True)
             self._stamp_s = max(self._stamp_s, float(stamp_s))
@@ -206,7 +209,9 @@ class Mapper:
                             origin_world_m=np.asarray(self.spec.origin_world_m),
                             voxel_size_m=cfg.voxel_size_m, version=version, stamp_s=stamp_s,
                             outside_m=cfg.outside_m)
-        self.latest = grid
+        with self._lock:  # a slower concurrent publish must not replace a newer snapshot
+            if self.latest is None or grid.version > self.latest.version:
+                self.latest = grid
         return grid
 
 
