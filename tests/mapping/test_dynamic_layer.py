@@ -134,3 +134,18 @@ def test_publisher_error_is_raised_on_stop(frames, monkeypatch):
         time.sleep(0.01)
     with pytest.raises(RuntimeError, match="ESDF failed"):
         publisher.stop()
+
+
+def test_integrating_while_publishing_keeps_versions_increasing(frames):
+    mapper = fuse(frames[:1], CONFIG)
+    seen = []
+    with MapPublisher(mapper, rate_hz=200.0) as publisher:
+        masks = _masks(frames)
+        for i in range(6):
+            j = i % len(frames)
+            mapper.integrate(frames[j:j + 1], masks[j:j + 1])
+            if publisher.latest is not None:
+                seen.append(publisher.latest.version)
+    final = mapper.publish()
+    assert seen == sorted(seen) and final.version > max(seen, default=0)
+    assert final.query(np.array([[1.08, 0.25, 0.9]]))[0] < 0
