@@ -20,9 +20,13 @@ import pybullet as p
 from telekit.geometry.camera import PinholeIntrinsics
 from telekit.geometry.transforms import invert_transform, make_transform
 from telekit.io.recording import CameraRecordingWriter
+from telekit.mapping.config import MapperConfig
+from telekit.mapping.mapper import Mapper
+from telekit.robot.interface import CameraFrame
 
-__all__ = ["Plane", "Box", "Sphere", "Cylinder", "Scene", "look_at", "render",
-           "orbit_poses", "write_sample_recording", "SAMPLE_SCENE", "SAMPLE_CAMERAS"]
+__all__ = ["Plane", "Box", "Sphere", "Cylinder", "Scene", "look_at", "render", "render_frames",
+           "fuse", "orbit_poses", "write_sample_recording", "SAMPLE_SCENE", "SAMPLE_CAMERAS",
+           "TEST_INTRINSICS"]
 
 NEAR_M, FAR_M = 0.05, 6.0
 _OPTICAL_T_GL = np.diag([1.0, -1.0, -1.0, 1.0])
@@ -163,6 +167,29 @@ def render(scene: Scene, intrinsics: PinholeIntrinsics, world_T_camera: np.ndarr
     lookup[np.asarray(scene.body_ids)] = np.arange(len(scene.body_ids))
     seg = lookup[np.where(seg < 0, -1, seg)]
     return rgb, depth.astype(np.float32), seg
+
+
+#: Intrinsics of the analytic-scene tests.
+TEST_INTRINSICS = PinholeIntrinsics.from_fov(320, 240, 60.0)
+
+
+def render_frames(scene: Scene, poses, intrinsics: PinholeIntrinsics = TEST_INTRINSICS
+                  ) -> list[CameraFrame]:
+    """CameraFrames (segmentation = indices into ``scene.shapes``) seen from ``poses``."""
+    frames = []
+    for i, pose in enumerate(poses):
+        rgb, depth, seg = render(scene, intrinsics, pose)
+        frames.append(CameraFrame(camera=f"cam{i}", stamp_s=0.1 * i, rgb=rgb, depth_m=depth,
+                                  segmentation=seg, intrinsics=intrinsics, world_T_camera=pose))
+    return frames
+
+
+def fuse(frames, config: MapperConfig | None = None, masks=None, device: str = "cpu",
+         exclude=None) -> Mapper:
+    """A new Mapper that has integrated ``frames`` as one image set."""
+    mapper = Mapper(config or MapperConfig(), device=device)
+    mapper.integrate(frames, masks, exclude)
+    return mapper
 
 
 #: The sample recording's scene: a floor, a crate, a drum, a ball on a pedestal.

@@ -6,8 +6,7 @@ import time
 
 import numpy as np
 import pytest
-from conftest import fuse, render_frames
-from mapping_scenes import Box, Plane, Scene, look_at
+from mapping_scenes import Box, Plane, Scene, fuse, look_at, render_frames
 
 from telekit.mapping.config import MapperConfig
 from telekit.mapping.esdf import occupancy_from_tsdf

@@ -5,8 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from conftest import fuse, render_frames
-from mapping_scenes import Box, Plane, Scene, Sphere, orbit_poses
+from mapping_scenes import Box, Plane, Scene, Sphere, fuse, orbit_poses, render_frames
 
 from telekit.mapping.config import MapperConfig
 from telekit.mapping.query import TorchDistanceField

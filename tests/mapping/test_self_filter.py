@@ -5,8 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from conftest import fuse, render_frames
-from mapping_scenes import Box, Plane, Scene, Sphere, look_at
+from mapping_scenes import Box, Plane, Scene, Sphere, fuse, look_at, render_frames
 
 from telekit.mapping.config import MapperConfig
 from telekit.mapping.self_filter import self_filter_mask
