@@ -35,6 +35,9 @@ class MapperConfig:
             (robust to a few mask pixels that leak onto the background).
         target_min_pixels: fewer valid masked pixels than this give no box from that frame.
         outside_m: ESDF value reported outside the grid (outside = free).
+        robot_segmentation_id: pixels of a frame's segmentation image with this value are the
+            robot itself and are excluded from both layers (the simulator's ROBOT_OBJECT_ID);
+            None turns this off. Real cameras have no segmentation: use the self-filter.
     """
 
     voxel_size_m: float = 0.05
@@ -52,6 +55,7 @@ class MapperConfig:
     target_percentiles: tuple[float, float] = (2.0, 98.0)
     target_min_pixels: int = 20
     outside_m: float = 1.0
+    robot_segmentation_id: int | None = 0
 
     def __post_init__(self) -> None:
         for name in ("workspace_min_world_m", "workspace_max_world_m", "target_percentiles"):

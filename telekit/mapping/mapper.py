@@ -113,7 +113,8 @@ class Mapper:
                 target box, it replaces the previous one (union over this call's cameras).
             exclude: per-frame (H, W) bool masks of pixels that belong in no layer, typically the
                 robot itself (:func:`telekit.mapping.self_filter.self_filter_mask`); they only
-                carve free space in front of them.
+                carve free space in front of them. Frames with a segmentation image also
+                exclude their ``config.robot_segmentation_id`` pixels.
         """
         masks = self._per_frame(frames, masks, "masks")
         exclude = self._per_frame(frames, exclude, "exclude masks")
@@ -121,6 +122,7 @@ class Mapper:
             self.dynamic.decay(self.config.dynamic_weight_decay)
             box = None
             for frame, mask, excluded in zip(frames, masks, exclude, strict=True):
+                excluded = self._with_robot_pixels(frame, excluded)
                 self.integrate_depth(frame.depth_m, frame.intrinsics, frame.world_T_camera, mask,
                                      frame.stamp_s, excluded)
                 if mask is not None:
@@ -133,6 +135,15 @@ class Mapper:
             if box is not None:
                 self.target_box = box
             self._revision += 1
+
+    def _with_robot_pixels(self, frame: CameraFrame, excluded: np.ndarray | None
+                           ) -> np.ndarray | None:
+        """Add the robot's own pixels of a segmented (simulated) frame to ``excluded``."""
+        robot_id = self.config.robot_segmentation_id
+        if robot_id is None or frame.segmentation is None:
+            return excluded
+        robot = np.asarray(frame.segmentation) == robot_id
+        return robot if excluded is None else robot | np.asarray(excluded, bool)
 
     @staticmethod
     def _per_frame(frames: Sequence[CameraFrame], masks, what: str) -> list:

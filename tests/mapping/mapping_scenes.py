@@ -150,7 +150,8 @@ def orbit_poses(target_m, radius_m: float, elevation_deg: float, count: int,
 def render(scene: Scene, intrinsics: PinholeIntrinsics, world_T_camera: np.ndarray
            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(rgb uint8 (H,W,3), depth_m float32 (H,W) with 0 = background, segmentation (H,W)
-    indices into ``scene.shapes`` or −1)."""
+    int32 object ids: 1 + the index into ``scene.shapes``, −1 for the background (0 is kept for
+    the robot, as in ``telekit.sim.catalog``))."""
     width, height = intrinsics.width, intrinsics.height
     fov_deg = float(np.rad2deg(2 * np.arctan(0.5 * height / intrinsics.fy)))
     view = invert_transform(world_T_camera @ _OPTICAL_T_GL).T.reshape(-1).tolist()
@@ -164,7 +165,7 @@ def render(scene: Scene, intrinsics: PinholeIntrinsics, world_T_camera: np.ndarr
     seg = np.asarray(seg, np.int64).reshape(height, width)
     depth[seg < 0] = 0.0
     lookup = np.full(max(scene.body_ids) + 2, -1, np.int32)
-    lookup[np.asarray(scene.body_ids)] = np.arange(len(scene.body_ids))
+    lookup[np.asarray(scene.body_ids)] = np.arange(1, len(scene.body_ids) + 1)
     seg = lookup[np.where(seg < 0, -1, seg)]
     return rgb, depth.astype(np.float32), seg
 
@@ -175,7 +176,7 @@ TEST_INTRINSICS = PinholeIntrinsics.from_fov(320, 240, 60.0)
 
 def render_frames(scene: Scene, poses, intrinsics: PinholeIntrinsics = TEST_INTRINSICS
                   ) -> list[CameraFrame]:
-    """CameraFrames (segmentation = indices into ``scene.shapes``) seen from ``poses``."""
+    """CameraFrames (segmentation: 1 + index into ``scene.shapes``) seen from ``poses``."""
     frames = []
     for i, pose in enumerate(poses):
         rgb, depth, seg = render(scene, intrinsics, pose)

@@ -16,7 +16,7 @@ TABLE = Box((0.9, 0.0, 0.2), (0.3, 0.35, 0.2))              # top at z = 0.40
 TARGET = Box((0.82, 0.0, 0.47), (0.04, 0.04, 0.07), rgba=(0.9, 0.1, 0.1, 1.0))
 WALL = Box((1.08, 0.0, 0.75), (0.03, 0.35, 0.35), rgba=(0.4, 0.4, 0.7, 1.0))
 SHAPES = (Plane(0.0), TABLE, TARGET, WALL)
-TARGET_INDEX = SHAPES.index(TARGET)
+TARGET_ID = SHAPES.index(TARGET) + 1  # segmentation ids are 1 + shape index
 GRASP_WORLD_M = np.array(TARGET.centre_m)
 APPROACH_START_WORLD_M = np.array([0.45, 0.0, 0.75])
 CONFIG = MapperConfig(workspace_min_world_m=(0.0, -0.8, -0.1),
@@ -32,7 +32,7 @@ def frames():
 
 
 def _masks(frames):
-    return [frame.segmentation == TARGET_INDEX for frame in frames]
+    return [frame.segmentation == TARGET_ID for frame in frames]
 
 
 def _approach(steps=20):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 import torch
@@ -16,7 +18,7 @@ ARM_SPHERES_RADII = np.full(6, 0.05)
 ARM = tuple(Sphere(tuple(c), r, rgba=(0.9, 0.8, 0.1, 1.0))
             for c, r in zip(ARM_SPHERES_CENTRES, ARM_SPHERES_RADII, strict=True))
 SHAPES = (Plane(0.0), WALL, *ARM)
-ARM_INDICES = [SHAPES.index(s) for s in ARM]
+ARM_IDS = [SHAPES.index(s) + 1 for s in ARM]  # segmentation ids are 1 + shape index
 CONFIG = MapperConfig(workspace_min_world_m=(0.0, -0.8, -0.1),
                       workspace_max_world_m=(1.6, 0.8, 1.2))
 EYES = ((0.2, 0.0, 0.9), (0.2, 0.35, 0.7), (0.2, -0.35, 0.7))
@@ -37,7 +39,7 @@ def _masks(frames):
 
 def test_self_filter_matches_the_robot_pixels(frames):
     for frame, mask in zip(frames, _masks(frames), strict=True):
-        robot = np.isin(frame.segmentation, ARM_INDICES)
+        robot = np.isin(frame.segmentation, ARM_IDS)
         assert robot.sum() > 100
         assert (mask & robot).sum() >= 0.98 * robot.sum()
         assert (mask & ~robot).sum() <= 0.2 * robot.sum()  # a thin rim of the margin
@@ -54,8 +56,8 @@ def test_excluded_robot_is_no_obstacle_but_the_wall_is(frames):
 
 
 def test_exclusion_wins_over_a_target_mask(frames):
-    wall_index = SHAPES.index(WALL)
-    overlapping = [np.isin(f.segmentation, [wall_index, *ARM_INDICES]) for f in frames]
+    wall_id = SHAPES.index(WALL) + 1
+    overlapping = [np.isin(f.segmentation, [wall_id, *ARM_IDS]) for f in frames]
     mapper = fuse(frames, CONFIG, masks=overlapping, exclude=_masks(frames))
     assert not mapper.target_box.contains(ARM_POINT)
     occupied = (mapper.dynamic.weight > 0) & (mapper.dynamic.tsdf_m <= 0)
@@ -63,3 +65,15 @@ def test_exclusion_wins_over_a_target_mask(frames):
     near_arm = (centres - torch.as_tensor(ARM_POINT, dtype=centres.dtype)).norm(dim=-1) < 0.06
     near_wall = (centres[..., 0] - WALL.centre_m[0]).abs() < 0.1
     assert not occupied[near_arm].any() and occupied[near_wall].any()
+
+
+def test_segmented_robot_pixels_are_excluded_automatically(frames):
+    from telekit.sim.catalog import ROBOT_OBJECT_ID
+
+    assert CONFIG.robot_segmentation_id == ROBOT_OBJECT_ID
+    robot_id = ROBOT_OBJECT_ID
+    relabelled = [dataclasses.replace(f, segmentation=np.where(
+        np.isin(f.segmentation, ARM_IDS), robot_id, f.segmentation)) for f in frames]
+    assert fuse(relabelled, CONFIG).publish().query(ARM_POINT[None])[0] > 0
+    off = dataclasses.replace(CONFIG, robot_segmentation_id=None)
+    assert fuse(relabelled, off).publish().query(ARM_POINT[None])[0] < 0
