@@ -20,7 +20,7 @@ import numpy as np
 import torch
 
 from telekit.geometry.camera import PinholeIntrinsics
-from telekit.geometry.transforms import invert_transform
+from telekit.geometry.transforms import invert_transform, transform_points
 
 __all__ = ["VoxelGridSpec", "TsdfLayer", "PIXELS_ALL", "PIXELS_FREE_ONLY"]
 
@@ -85,7 +85,6 @@ class TsdfLayer:
         self.min_range_m = float(min_range_m)
         self.device = torch.device(device)
         self.dtype = dtype
-        self._centres_xyz = spec.voxel_centres(self.device, dtype).T.contiguous()  # (3, N)
         self.num_voxels = spec.num_voxels
         # drop-off: weight 1 down to one voxel behind the surface, 0 at τ behind it
         self._drop_off_scale = 1.0 / max(self.truncation_m - spec.voxel_size_m, 1e-6)
@@ -130,19 +129,52 @@ class TsdfLayer:
                 raise ValueError(f"mask shape {tuple(mask.shape)} does not match the depth image "
                                  f"({height}, {width})")
             mask = mask.reshape(-1).bool()
+        lo, hi = self._frustum_index_box(intrinsics, world_T_camera)
+        if np.any(hi <= lo):
+            return
         # On CPU, blocks below torch's parallel grain keep every op on one thread: cheap at
         # this size and immune to a busy machine (a 2-thread barrier stalls when cores are
-        # oversubscribed). On CUDA the whole grid is one block (one host sync: the culling).
-        block = self.num_voxels if self.device.type != "cpu" else _CPU_BLOCK
-        for start in range(0, self.num_voxels, block):
-            self._integrate_block(slice(start, start + block), depth.reshape(-1), width, height,
-                                  intrinsics, camera_T_world, mask, masked_mode, only_masked)
+        # oversubscribed). On CUDA the whole box is one block (one host sync: the culling).
+        count = int(np.prod(hi - lo))
+        block = count if self.device.type != "cpu" else _CPU_BLOCK
+        for start in range(0, count, block):
+            self._integrate_block(lo, hi - lo, start, min(start + block, count),
+                                  depth.reshape(-1), width, height, intrinsics, camera_T_world,
+                                  mask, masked_mode, only_masked)
 
-    def _integrate_block(self, block: slice, depth: torch.Tensor, width: int, height: int,
+    def _frustum_index_box(self, intrinsics: PinholeIntrinsics, world_T_camera: np.ndarray
+                           ) -> tuple[np.ndarray, np.ndarray]:
+        """Voxel index box [lo, hi) that holds every voxel the camera can update."""
+        r = self.max_range_m
+        corners_camera = np.array([[(u - intrinsics.cx) / intrinsics.fx * r,
+                                    (v - intrinsics.cy) / intrinsics.fy * r, r]
+                                   for u in (-0.5, intrinsics.width - 0.5)
+                                   for v in (-0.5, intrinsics.height - 0.5)])
+        centre = np.asarray(world_T_camera, float)[:3, 3]
+        points = np.vstack([centre, transform_points(world_T_camera, corners_camera)])
+        lo_m = np.maximum(points.min(axis=0), centre - r)
+        hi_m = np.minimum(points.max(axis=0), centre + r)
+        origin, size = np.asarray(self.spec.origin_world_m), self.spec.voxel_size_m
+        shape = np.asarray(self.spec.shape)
+        lo = np.clip(np.floor((lo_m - origin) / size).astype(int), 0, shape)
+        hi = np.clip(np.ceil((hi_m - origin) / size).astype(int) + 1, 0, shape)
+        return lo, hi
+
+    def _integrate_block(self, box_lo: np.ndarray, box_shape: np.ndarray, start: int, stop: int,
+                         depth: torch.Tensor, width: int, height: int,
                          intrinsics: PinholeIntrinsics, camera_T_world: np.ndarray,
                          mask: torch.Tensor | None, masked_mode: str, only_masked: bool) -> None:
-        """Update the voxels ``block``: project, cull to the frustum and range, fuse the rest."""
-        cx, cy, cz = self._centres_xyz[:, block]
+        """Update voxels ``start:stop`` of the index box (x slowest, z fastest): project, cull
+        to the frustum and range, fuse the rest."""
+        local = torch.arange(start, stop, device=self.device)
+        nx, ny, nz = (int(n) for n in box_shape)
+        i = torch.div(local, ny * nz, rounding_mode="floor") + int(box_lo[0])
+        j = torch.div(local, nz, rounding_mode="floor") % ny + int(box_lo[1])
+        k = local % nz + int(box_lo[2])
+        _, grid_y, grid_z = self.spec.shape
+        flat = (i * grid_y + j) * grid_z + k
+        (ox, oy, oz), size = self.spec.origin_world_m, self.spec.voxel_size_m
+        cx, cy, cz = (n.to(self.dtype) * size + o for n, o in ((i, ox), (j, oy), (k, oz)))
         (r00, r01, r02, t0), (r10, r11, r12, t1), (r20, r21, r22, t2) = \
             camera_T_world[:3].tolist()  # Python scalars: no per-element tensor ops
         x = cx * r00 + cy * r01 + cz * r02 + t0
@@ -170,7 +202,7 @@ class TsdfLayer:
         observed = torch.clamp(sdf, max=self.truncation_m)
         w_new = torch.clamp((observed + self.truncation_m) * self._drop_off_scale,
                             min=1e-3, max=1.0) * update
-        index = index + block.start
+        index = flat.index_select(0, index)
         tsdf, weight = self.tsdf_m.view(-1), self.weight.view(-1)
         w_old, t_old = weight.index_select(0, index), tsdf.index_select(0, index)
         w_sum = w_old + w_new
