@@ -177,3 +177,45 @@ def test_cuda_mapper_matches_cpu():
 def test_mask_shape_mismatch_is_rejected():
     with pytest.raises(ValueError, match="mask shape"):
         _layer().integrate(_wall(1.0), K, LOOKING_ALONG_X, np.ones((4, 4), bool))
+
+
+def _reference_single_frame(spec, depth, k, world_T_camera, truncation_m, max_range_m,
+                            min_range_m=0.05):
+    """Plain numpy projective TSDF of one frame into an empty grid (the equations, no culling)."""
+    centres = spec.voxel_centres(dtype=torch.float64).numpy()
+    p = (centres - world_T_camera[:3, 3]) @ world_T_camera[:3, :3]
+    z = p[:, 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = np.floor(p[:, 0] / z * k.fx + k.cx + 0.5)
+        v = np.floor(p[:, 1] / z * k.fy + k.cy + 0.5)
+    valid = (z > min_range_m) & (u >= 0) & (u < k.width) & (v >= 0) & (v < k.height)
+    valid &= np.linalg.norm(p, axis=1) <= max_range_m
+    measured = np.zeros(len(z))
+    measured[valid] = depth[v[valid].astype(int), u[valid].astype(int)]
+    sdf = measured - z
+    update = valid & (measured >= min_range_m) & (sdf >= -truncation_m)
+    observed = np.minimum(sdf, truncation_m)
+    weight = np.clip((observed + truncation_m) / (truncation_m - spec.voxel_size_m), 1e-3, 1.0)
+    tsdf = np.where(update, observed, truncation_m).reshape(spec.shape)
+    return tsdf, np.where(update, weight, 0.0).reshape(spec.shape)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_integration_matches_the_plain_equations(seed):
+    from telekit.mapping.bench import raycast_depth
+
+    rng = np.random.default_rng(seed)
+    spec = VoxelGridSpec.from_bounds((-0.6, -1.1, -0.1), (1.9, 1.2, 1.6), 0.05)
+    eye = rng.uniform((-0.3, -0.5, 0.3), (0.3, 0.5, 1.0))
+    target = rng.uniform((0.8, -0.3, 0.0), (1.3, 0.3, 0.4))
+    z_axis = (target - eye) / np.linalg.norm(target - eye)
+    x_axis = np.cross(z_axis, [0.0, 0.0, 1.0])
+    x_axis /= np.linalg.norm(x_axis)
+    pose = make_transform(np.stack([x_axis, np.cross(z_axis, x_axis), z_axis], axis=1), eye)
+    depth = raycast_depth(K, pose)
+    layer = TsdfLayer(spec, truncation_m=0.2, max_weight=50.0, max_range_m=1.5)
+    layer.integrate(depth, K, pose)
+    tsdf, weight = _reference_single_frame(spec, depth, K, pose, 0.2, 1.5)
+    assert (weight > 0).sum() > 1000
+    np.testing.assert_allclose(layer.weight.numpy(), weight, atol=1e-5)
+    np.testing.assert_allclose(layer.tsdf_m.numpy(), tsdf, atol=1e-5)
