@@ -257,10 +257,12 @@ def save_map_npz(result: RecordingMap, path: str | Path) -> None:
     """
     grid = result.grid
     try:
-        np.savez_compressed(path, esdf=grid.sdf_m, tsdf=result.tsdf_m.astype(np.float32),
-                            weight=result.weight.astype(np.float32), origin=grid.origin_world_m,
-                            voxel_size=np.float64(grid.voxel_size_m),
-                            version=np.int64(grid.version), stamp_s=np.float64(grid.stamp_s))
+        with open(path, "wb") as handle:  # a handle: numpy would append ".npz" to other names
+            np.savez_compressed(handle, esdf=grid.sdf_m, tsdf=result.tsdf_m.astype(np.float32),
+                                weight=result.weight.astype(np.float32),
+                                origin=grid.origin_world_m,
+                                voxel_size=np.float64(grid.voxel_size_m),
+                                version=np.int64(grid.version), stamp_s=np.float64(grid.stamp_s))
     except OSError as exc:
         raise UserError(f"{path}: cannot write the map ({exc.strerror})") from None
 
