@@ -19,7 +19,9 @@ class MapperConfig:
 
     Attributes:
         voxel_size_m: voxel edge (paper: 5 cm).
-        workspace_min_world_m / workspace_max_world_m: corners of the mapped box in world.
+        workspace_min_world_m / workspace_max_world_m: corners of the mapped box in world
+            (default: the simulator scenes' frame, robot body above the origin, x forward;
+            the box reaches 10 cm below the floor so the floor is an obstacle in the ESDF).
         max_range_m: voxels farther than this from the camera are not integrated (paper: 1.5 m).
         min_range_m: depth readings closer than this are ignored (sensor minimum).
         truncation_voxels: TSDF truncation band in voxels (nvblox: 4).
@@ -41,7 +43,7 @@ class MapperConfig:
     """
 
     voxel_size_m: float = 0.05
-    workspace_min_world_m: tuple[float, float, float] = (-0.5, -1.0, 0.0)
+    workspace_min_world_m: tuple[float, float, float] = (-0.5, -1.0, -0.1)
     workspace_max_world_m: tuple[float, float, float] = (1.5, 1.0, 1.5)
     max_range_m: float = 1.5
     min_range_m: float = 0.05

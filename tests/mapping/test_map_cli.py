@@ -75,5 +75,5 @@ def test_bench_map_json(tmp_path):
         assert data["timings_ms"][name]["median"] > 0
         assert data["timings_ms"][name]["p95"] >= data["timings_ms"][name]["median"]
     assert data["cameras"] == 3 and data["image_size"] == [320, 240]
-    assert data["workspace"]["shape"] == [40, 40, 30]
+    assert data["workspace"]["shape"] == [40, 40, 32]
     assert data["threads"]["torch"] == 2

@@ -219,3 +219,13 @@ def test_integration_matches_the_plain_equations(seed):
     assert (weight > 0).sum() > 1000
     np.testing.assert_allclose(layer.weight.numpy(), weight, atol=1e-5)
     np.testing.assert_allclose(layer.tsdf_m.numpy(), tsdf, atol=1e-5)
+
+
+def test_default_workspace_keeps_the_floor_an_obstacle():
+    mapper = Mapper()
+    assert mapper.spec.shape == (40, 40, 32)
+    looking_down = make_transform(np.array([[0, -1, 0], [-1, 0, 0], [0, 0, -1]], float),
+                                  [0.8, 0.0, 1.0])
+    mapper.integrate_depth(_wall(1.0), K, looking_down)   # the floor at z = 0
+    grid = mapper.publish()
+    assert grid.query([[0.8, 0.0, -0.05]])[0] < 0 < grid.query([[0.8, 0.0, 0.1]])[0]
