@@ -15,7 +15,8 @@ import numpy as np
 from telekit.geometry.camera import PinholeIntrinsics
 from telekit.robot.kinematics import KinematicTree
 
-__all__ = ["CameraFrame", "JointState", "Robot", "ARM_JOINTS", "GRIPPER_JOINT", "CAMERA_NAMES"]
+__all__ = ["CameraFrame", "JointState", "GraspResult", "Robot", "ARM_JOINTS", "GRIPPER_JOINT",
+           "CAMERA_NAMES"]
 
 #: Arm joints in command order (Spot: arm0.sh0 ... arm0.wr1).
 ARM_JOINTS = ("arm_sh0", "arm_sh1", "arm_el0", "arm_el1", "arm_wr0", "arm_wr1")
@@ -65,6 +66,25 @@ class JointState:
     gripper_open_fraction: float
 
 
+@dataclass(frozen=True)
+class GraspResult:
+    """Outcome of the robot's autonomous grasp primitive (``grasp_at_pixel``).
+
+    Attributes:
+        success: whether the claw holds something at the end.
+        state: the last feedback state (Spot: e.g. GRASP_SUCCEEDED; NOT_SENT when refused).
+        reason: human-readable explanation.
+        walked: whether the base was allowed to reposition.
+        target_world_m: the 3-D point the primitive aimed at, when known.
+    """
+
+    success: bool
+    state: str
+    reason: str
+    walked: bool = False
+    target_world_m: np.ndarray | None = None
+
+
 @runtime_checkable
 class Robot(Protocol):
     """What a robot backend provides. Frames: ``world`` is fixed; ``body`` is the robot base."""
@@ -94,4 +114,10 @@ class Robot(Protocol):
 
     def capture(self, camera: str) -> CameraFrame:
         """Grab the newest image set of ``camera`` (one of ``CAMERA_NAMES``)."""
+        ...
+
+    def grasp_at_pixel(self, camera_frame: CameraFrame,
+                       pixel: tuple[float, float]) -> GraspResult:
+        """Autonomous grasp seeded with a pixel of ``camera_frame`` (the robot's own grasp
+        service does the last-centimetre alignment and closure)."""
         ...

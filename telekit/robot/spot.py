@@ -28,7 +28,13 @@ from typing import Any, Protocol
 import numpy as np
 
 from telekit.errors import UserError
-from telekit.robot.interface import ARM_JOINTS, CAMERA_NAMES, CameraFrame, JointState
+from telekit.robot.interface import (
+    ARM_JOINTS,
+    CAMERA_NAMES,
+    CameraFrame,
+    GraspResult,
+    JointState,
+)
 from telekit.robot.model import RobotModel, load_robot_model
 from telekit.robot.safety import SafetyConfig, SafetyMonitor, SafetyStatus
 from telekit.robot.spot_errors import SpotCommandError, SpotDataError
@@ -174,16 +180,6 @@ class SpotTransport(Protocol):
     def close(self) -> None:
         """Stop keep-alive and time sync and return the lease."""
         ...
-
-
-@dataclass(frozen=True)
-class GraspResult:
-    """Outcome of :meth:`SpotRobot.grasp_at_pixel`."""
-
-    success: bool
-    state: str  # last feedback state, e.g. GRASP_SUCCEEDED, or NOT_SENT
-    reason: str  # human-readable explanation
-    walked: bool = False  # whether the base was allowed to reposition
 
 
 def deny_repositioning(question: str) -> bool:

@@ -16,9 +16,9 @@ import numpy as np
 from telekit.geometry.camera import deproject_pixels
 from telekit.geometry.transforms import transform_points
 from telekit.robot.ik import solve_tool_ik
-from telekit.robot.interface import CameraFrame
+from telekit.robot.interface import CameraFrame, GraspResult
 
-__all__ = ["GraspServiceConfig", "GraspResult", "simulated_grasp_at_pixel"]
+__all__ = ["GraspServiceConfig", "simulated_grasp_at_pixel"]
 
 
 @dataclass(frozen=True)
@@ -44,15 +44,6 @@ class GraspServiceConfig:
     close_s: float = 0.8
 
 
-@dataclass(frozen=True)
-class GraspResult:
-    success: bool
-    reason: str
-    target_world_m: np.ndarray | None
-    held_object: str | None
-    duration_s: float
-
-
 def _median_depth(depth_m: np.ndarray, u: int, v: int, half: int = 2) -> float | None:
     patch = depth_m[max(v - half, 0):v + half + 1, max(u - half, 0):u + half + 1]
     valid = patch[np.isfinite(patch) & (patch > 0)]
@@ -63,14 +54,13 @@ def simulated_grasp_at_pixel(robot, frame: CameraFrame, pixel_uv: tuple[float, f
                              rng: np.random.Generator, config: GraspServiceConfig,
                              roll_rad: float = 0.0, control_dt_s: float = 0.02) -> GraspResult:
     """Run the stand-in on a SimRobot; blocks while simulated time advances."""
-    start = robot.now_s()
     u, v = (int(round(c)) for c in pixel_uv)
     height, width = frame.depth_m.shape
     if not (0 <= u < width and 0 <= v < height):
-        return GraspResult(False, f"pixel {pixel_uv} outside the image", None, None, 0.0)
+        return GraspResult(False, "NOT_SENT", f"pixel {pixel_uv} outside the image")
     depth = _median_depth(frame.depth_m, u, v)
     if depth is None:
-        return GraspResult(False, "no valid depth at the grasp pixel", None, None, 0.0)
+        return GraspResult(False, "NOT_SENT", "no valid depth at the grasp pixel")
     depth += rng.normal(0.0, config.depth_error_std_m)
     if rng.random() < config.outlier_probability:
         depth += config.outlier_error_m * rng.choice([-1.0, 1.0])
@@ -107,4 +97,5 @@ def simulated_grasp_at_pixel(robot, frame: CameraFrame, pixel_uv: tuple[float, f
         robot.step(control_dt_s)
     held = robot.held_object
     reason = f"holding {held}" if held else "closed on nothing (grasp point misplaced)"
-    return GraspResult(held is not None, reason, target_world, held, robot.now_s() - start)
+    return GraspResult(held is not None, "GRASP_SUCCEEDED" if held else "GRASP_FAILED", reason,
+                       target_world_m=target_world)

@@ -24,11 +24,18 @@ from telekit.geometry.transforms import (
     pose_to_transform,
     transform_points,
 )
-from telekit.robot.interface import ARM_JOINTS, CAMERA_NAMES, GRIPPER_JOINT, CameraFrame, JointState
+from telekit.robot.interface import (
+    ARM_JOINTS,
+    CAMERA_NAMES,
+    GRIPPER_JOINT,
+    CameraFrame,
+    GraspResult,
+    JointState,
+)
 from telekit.robot.model import RobotModel, load_robot_model
 from telekit.sim.catalog import BACKGROUND_ID, ROBOT_OBJECT_ID, SceneObjectInfo
 from telekit.sim.grasp import GraspConfig, GraspEvent, JawGrasp
-from telekit.sim.grasp_service import GraspResult, GraspServiceConfig, simulated_grasp_at_pixel
+from telekit.sim.grasp_service import GraspServiceConfig, simulated_grasp_at_pixel
 from telekit.sim.render import render_camera
 from telekit.sim.scene import SceneSpec, load_scene
 from telekit.sim.world import SceneBody, build_scene
@@ -187,11 +194,11 @@ class SimRobot:
                 if event.kind == "grasped":
                     self._apply_finger(finger)
 
-    def grasp_at_pixel(self, frame: CameraFrame, pixel_uv: tuple[float, float],
+    def grasp_at_pixel(self, camera_frame: CameraFrame, pixel: tuple[float, float],
                        roll_rad: float = 0.0) -> GraspResult:
         """The autonomous grasp primitive (stand-in for Spot's grasp service; blocks while
         simulated time advances). Its depth error is drawn from the seeded noise stream."""
-        return simulated_grasp_at_pixel(self, frame, pixel_uv, self._rng,
+        return simulated_grasp_at_pixel(self, camera_frame, pixel, self._rng,
                                         self.config.grasp_service, roll_rad)
 
     @property

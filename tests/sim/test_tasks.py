@@ -40,7 +40,7 @@ def test_valve_success_after_a_service_grasp_and_a_quarter_turn():
         rim = robot.catalog.affordance_points_world_m(
             robot.scene_body("wheel_valve").info.object_id)[0]
         result = robot.grasp_at_pixel(*grasp_pixel(robot, rim))
-        assert result.success and result.held_object == "wheel_valve"
+        assert result.success and robot.held_object == "wheel_valve"
         assert monitor.update().grasped_at_s is not None
         # turn: carry the grasp point round the wheel axis (world x), the claw rolling with it
         centre = np.array(robot.scene.object("wheel_valve").position_m)
