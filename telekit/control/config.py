@@ -1,0 +1,185 @@
+"""Controller configuration: one frozen dataclass per component, loaded from YAML.
+
+Defaults are the paper's values where it gives them (N_p = 400, H = 24, dt = 0.02 s,
+d_a = 0.4 m, k_att = 0.2) and cuRobo's MPPI MPC otherwise (ANCHORS.md "Reactive MPC
+anchors"); the shipped file is ``telekit/config/control.yaml``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from telekit.errors import UserError
+
+__all__ = [
+    "MppiConfig", "LimitsConfig", "TrackingCostConfig", "JointLimitCostConfig",
+    "SmoothnessCostConfig", "SelfCollisionCostConfig", "WorldCollisionCostConfig",
+    "TerminalCostConfig", "CostsConfig", "AssistConfig", "SafetyConfig", "ControllerConfig",
+    "load_controller_config", "DEFAULT_CONFIG_PATH",
+]
+
+DEFAULT_CONFIG_PATH = Path(__file__).resolve().parent.parent / "config" / "control.yaml"
+
+
+@dataclass(frozen=True)
+class MppiConfig:
+    """Sampling and update of the MPPI solver (cuRobo ``particle_mpc.yml`` style)."""
+
+    particles: int = 400  #: N_p (paper)
+    horizon: int = 24  #: H steps (paper)
+    dt_s: float = 0.02  #: integration step, 50 Hz (paper)
+    iterations: int = 1  #: MPPI updates per control cycle
+    temperature: float = 0.1  #: β; weights softmax(−(c − c_min) / (β · (median(c) − c_min)))
+    step_size_mean: float = 0.9  #: blend of the new weighted mean into the plan
+    step_size_cov: float = 0.5  #: blend of the new weighted variance into the covariance
+    init_std_rad_s2: float = 4.0  #: initial std of the acceleration noise (diagonal)
+    min_std_rad_s2: float = 0.5  #: covariance floor
+    max_std_rad_s2: float = 8.0  #: covariance ceiling
+    noise_knots: int = 5  #: knots of the smooth noise bank over the horizon
+    seed: int = 0  #: seed of the noise bank
+
+
+@dataclass(frozen=True)
+class LimitsConfig:
+    """Controller-side motion limits (tighter than the URDF's 10 rad/s)."""
+
+    max_velocity_rad_s: float = 2.0
+    max_acceleration_rad_s2: float = 12.0
+
+
+@dataclass(frozen=True)
+class TrackingCostConfig:
+    """(i) Cartesian tracking of the tool position and the gripper roll φ."""
+
+    weight_position: float = 100.0  #: per metre of tool-position error, every step
+    weight_roll: float = 5.0  #: on 1 − cos(φ − φ_ref)
+    weight_axis: float = 5.0  #: on 1 − x_tool · approach_axis (keeps the claw pointing)
+    approach_axis_body: tuple[float, float, float] = (1.0, 0.0, 0.0)
+    terminal_scale: float = 5.0  #: extra multiple of the tracking terms at the last step
+
+
+@dataclass(frozen=True)
+class JointLimitCostConfig:
+    """(ii) Joint position/velocity/acceleration limits with an activation margin."""
+
+    weight: float = 5000.0  #: cuRobo bound cost weight
+    position_margin_rad: float = 0.1  #: activation margin inside the URDF limits (cuRobo 0.1)
+    velocity_margin_rad_s: float = 0.2
+    acceleration_margin_rad_s2: float = 1.0
+
+
+@dataclass(frozen=True)
+class SmoothnessCostConfig:
+    """(iii) Smoothness: squared acceleration and jerk."""
+
+    weight_acceleration: float = 0.02
+    weight_jerk: float = 1e-5
+
+
+@dataclass(frozen=True)
+class SelfCollisionCostConfig:
+    """(iv-a) Arm-sphere pairs not ignored, and arm spheres against the body's boxes."""
+
+    weight: float = 5000.0
+    activation_m: float = 0.02
+    horizon_stride: int = 2  #: evaluate every k-th horizon step (the arm moves < 5 cm per 2 steps)
+
+
+@dataclass(frozen=True)
+class WorldCollisionCostConfig:
+    """(iv-b) Arm spheres against the distance field: cuRobo's smoothed penetration cost."""
+
+    weight: float = 10000.0
+    activation_m: float = 0.10  #: η: cost (η − d)²/(2η) for 0 < d ≤ η, η/2 − d below 0
+
+
+@dataclass(frozen=True)
+class TerminalCostConfig:
+    """Stop cost: squared joint velocity at the end of the horizon (cuRobo stop cost)."""
+
+    weight_velocity: float = 10.0
+
+
+@dataclass(frozen=True)
+class CostsConfig:
+    tracking: TrackingCostConfig = field(default_factory=TrackingCostConfig)
+    joint_limits: JointLimitCostConfig = field(default_factory=JointLimitCostConfig)
+    smoothness: SmoothnessCostConfig = field(default_factory=SmoothnessCostConfig)
+    self_collision: SelfCollisionCostConfig = field(default_factory=SelfCollisionCostConfig)
+    world_collision: WorldCollisionCostConfig = field(default_factory=WorldCollisionCostConfig)
+    terminal: TerminalCostConfig = field(default_factory=TerminalCostConfig)
+
+
+@dataclass(frozen=True)
+class AssistConfig:
+    """Potential field of the paper's Eq. (pf)."""
+
+    activation_radius_m: float = 0.4  #: d_a (paper)
+    k_att: float = 0.2  #: attraction gain, 0 < k_att < 1 (paper)
+
+
+@dataclass(frozen=True)
+class SafetyConfig:
+    """Checks made every cycle before and after solving."""
+
+    cycle_budget_s: float | None = 0.02  #: wall-time budget; over it the previous plan runs
+    max_field_age_s: float = 2.0  #: hold when the distance field is older than this
+    resync_threshold_rad: float = 0.15  #: restart from the measured state beyond this lag
+    mode_blend_s: float = 0.5  #: the tracked reference blends over this time on a mode switch
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    mppi: MppiConfig = field(default_factory=MppiConfig)
+    limits: LimitsConfig = field(default_factory=LimitsConfig)
+    costs: CostsConfig = field(default_factory=CostsConfig)
+    assist: AssistConfig = field(default_factory=AssistConfig)
+    safety: SafetyConfig = field(default_factory=SafetyConfig)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any], where: str = "config") -> ControllerConfig:
+        """Build from nested dicts; unknown keys raise :class:`UserError` naming the key."""
+        return _build(cls, data, where)
+
+    def replace(self, **changes: Any) -> ControllerConfig:
+        return dataclasses.replace(self, **changes)
+
+
+def _build(cls: type, data: Any, where: str) -> Any:
+    if not isinstance(data, dict):
+        raise UserError(f"{where}: expected a mapping, got {type(data).__name__}")
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    kwargs = {}
+    for key, value in data.items():
+        if key not in fields:
+            raise UserError(f"{where}: unknown key {key!r}; valid: {', '.join(fields)}")
+        default = fields[key].default_factory() if fields[key].default_factory \
+            is not dataclasses.MISSING else fields[key].default
+        if dataclasses.is_dataclass(default):
+            kwargs[key] = _build(type(default), value, f"{where}.{key}")
+        elif isinstance(default, tuple):
+            kwargs[key] = tuple(float(v) for v in value)
+        elif value is None or default is None:
+            kwargs[key] = value
+        else:
+            try:
+                kwargs[key] = type(default)(value)
+            except (TypeError, ValueError):
+                raise UserError(f"{where}.{key}: expected {type(default).__name__}, "
+                                f"got {value!r}") from None
+    return cls(**kwargs)
+
+
+def load_controller_config(path: str | Path | None = None) -> ControllerConfig:
+    """Load a controller YAML (default: the shipped ``telekit/config/control.yaml``)."""
+    path = Path(path) if path is not None else DEFAULT_CONFIG_PATH
+    try:
+        data = yaml.safe_load(path.read_text()) or {}
+    except (OSError, yaml.YAMLError) as exc:
+        raise UserError(f"{path}: cannot read controller config ({exc})") from None
+    return ControllerConfig.from_dict(data, where=str(path))

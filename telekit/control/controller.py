@@ -1,0 +1,258 @@
+"""The arm controller the teleoperation loop calls at 50 Hz.
+
+Wires the potential field (Eq. (pf)), the shared/autonomous modes and the MPPI solver, and
+guards every cycle: a non-finite reference or joint state, a missing or stale distance field
+→ hold the current configuration and say why; a solve over the wall-time budget → execute
+the previous plan shifted by one step. The joint command is always within the URDF limits.
+
+Usage::
+
+    controller = ArmController(load_controller_config(), world_T_body=robot.world_T_body())
+    controller.set_distance_field(grid)            # any time; atomically replaces the snapshot
+    controller.set_reference(p_target_body_m, roll_rad)
+    controller.set_grasp_frame(p_grasp_world_m)    # or None
+    controller.set_mode("shared")                  # or "autonomous"
+    out = controller.step(robot.joint_state(), robot.now_s())
+    if out.position_rad is not None:
+        robot.command_joint_positions(out.position_rad, out.velocity_rad_s)
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from telekit.control.assist import potential_field
+from telekit.control.config import ControllerConfig
+from telekit.control.distance import TorchGridDistance
+from telekit.control.mppi import MPPI
+from telekit.control.rollout import ArmRollout, RolloutGoal, integrate
+from telekit.geometry.distance_grid import DistanceGrid
+from telekit.geometry.transforms import invert_transform, transform_points
+from telekit.robot.interface import JointState
+from telekit.robot.model import RobotModel, load_robot_model
+
+__all__ = ["ArmController", "ControlOutput", "MODES"]
+
+#: ``shared`` tracks the operator's modulated reference p_t'; ``autonomous`` tracks {G}.
+MODES = ("shared", "autonomous")
+
+
+@dataclass(frozen=True)
+class ControlOutput:
+    """One cycle's result.
+
+    Attributes:
+        position_rad: (6,) joint position command within the limits; None only when no finite
+            joint state has ever been received (nothing to hold).
+        velocity_rad_s: (6,) joint velocity feed-forward (zero when holding).
+        status: "ok", "overrun" (previous plan executed) or "hold".
+        reason: why the controller held or overran ("" when ok).
+        mode: the active mode.
+        p_reference_body_m: (3,) reference tracked this cycle (after Eq. (pf) and mode blending);
+            None when holding.
+        solve_time_s: wall time of the MPPI update.
+        field_version: version of the distance field used (None when there is none).
+        stamp_s: the ``now_s`` of the cycle.
+    """
+
+    position_rad: np.ndarray | None
+    velocity_rad_s: np.ndarray | None
+    status: str
+    reason: str
+    mode: str
+    p_reference_body_m: np.ndarray | None
+    solve_time_s: float
+    field_version: int | None
+    stamp_s: float
+
+
+class ArmController:
+    """Collision-aware MPPI tracking of a tool reference with potential-field assistance.
+
+    Args:
+        config: controller configuration (default: the shipped YAML's values).
+        model: robot model (default: the Spot-style arm).
+        device, dtype: where the rollouts run (CPU or CUDA; same code).
+        world_T_body: pose of the robot body in the world (update with ``set_body_pose``).
+    """
+
+    def __init__(self, config: ControllerConfig | None = None, model: RobotModel | None = None,
+                 device: str | torch.device = "cpu", dtype: torch.dtype = torch.float32,
+                 world_T_body: np.ndarray | None = None) -> None:
+        self.config = config or ControllerConfig()
+        self.model = model or load_robot_model()
+        self.device = torch.device(device)
+        self.dtype = dtype
+        self.rollout = ArmRollout(self.config, self.model, self.device, dtype)
+        self.mppi = MPPI(self.config.mppi, self.rollout,
+                         self.config.limits.max_acceleration_rad_s2, self.device, dtype)
+        self._lower = self.model.joint_lower_rad
+        self._upper = self.model.joint_upper_rad
+        self._vmax = self.rollout.max_velocity_rad_s
+        self._field: TorchGridDistance | None = None
+        self._p_reference_body: np.ndarray | None = None
+        self._roll_rad = 0.0
+        self._p_grasp_world: np.ndarray | None = None
+        self._mode = "shared"
+        self._blend_from: np.ndarray | None = None
+        self._blend_start_s: float | None = None
+        self._last_tracked: np.ndarray | None = None
+        self._last_command: tuple[np.ndarray, np.ndarray] | None = None
+        self._last_valid_q: np.ndarray | None = None
+        self.set_body_pose(np.eye(4) if world_T_body is None else world_T_body)
+
+    # ------------------------------------------------------------------ inputs
+    @property
+    def mode(self) -> str:
+        return self._mode
+
+    def set_body_pose(self, world_T_body: np.ndarray) -> None:
+        """Pose of the body in the world (the distance field and {G} are in world)."""
+        self._world_T_body = np.asarray(world_T_body, dtype=float).copy()
+
+    def set_distance_field(self, grid: DistanceGrid) -> None:
+        """Replace the environment snapshot (takes effect from the next ``step``)."""
+        self._field = TorchGridDistance(grid, self.device, self.dtype)
+
+    def set_reference(self, p_target_body_m: np.ndarray, roll_rad: float = 0.0) -> None:
+        """Operator reference p_t (tool position, body frame) and gripper roll φ."""
+        self._p_reference_body = _vector3(p_target_body_m, "p_target_body_m")
+        self._roll_rad = float(roll_rad)
+
+    def set_reference_world(self, p_target_world_m: np.ndarray, roll_rad: float = 0.0) -> None:
+        """Operator reference given in the world frame (converted with the body pose)."""
+        self.set_reference(transform_points(invert_transform(self._world_T_body),
+                                            _vector3(p_target_world_m, "p_target_world_m")),
+                           roll_rad)
+
+    def set_grasp_frame(self, p_grasp_world_m: np.ndarray | None) -> None:
+        """Grasp frame {G} position in the world, or None when no target is grounded."""
+        self._p_grasp_world = None if p_grasp_world_m is None else \
+            _vector3(p_grasp_world_m, "p_grasp_world_m")
+
+    def set_mode(self, mode: str) -> None:
+        """Switch between ``shared`` and ``autonomous``; the reference blends over
+        ``safety.mode_blend_s`` so the command does not jump."""
+        if mode not in MODES:
+            raise ValueError(f"unknown mode {mode!r}; valid: {', '.join(MODES)}")
+        if mode != self._mode:
+            self._blend_from = self._last_tracked
+            self._blend_start_s = None
+        self._mode = mode
+
+    def reset(self) -> None:
+        """Forget the plan (e.g. after the robot was moved by something else)."""
+        self.mppi.reset()
+        self._last_command = None
+        self._last_tracked = None
+        self._blend_from = None
+
+    # -------------------------------------------------------------------- cycle
+    def step(self, joint_state: JointState, now_s: float) -> ControlOutput:
+        """One control cycle: returns the joint command for ``now_s`` and the status."""
+        q = np.asarray(joint_state.position_rad, dtype=float)
+        qd = np.asarray(joint_state.velocity_rad_s, dtype=float)
+        if q.shape != (6,) or qd.shape != (6,) or not (np.all(np.isfinite(q))
+                                                       and np.all(np.isfinite(qd))):
+            return self._hold("joint state is not finite", self._last_valid_q, now_s)
+        self._last_valid_q = q.copy()
+        if self._field is None:
+            return self._hold("no distance field", q, now_s)
+        age = now_s - self._field.grid.stamp_s
+        if age > self.config.safety.max_field_age_s:
+            return self._hold(f"distance field is {age:.2f} s old (limit "
+                              f"{self.config.safety.max_field_age_s:.2f} s)", q, now_s)
+        target, reason = self._tracked_reference(now_s)
+        if target is None:
+            return self._hold(reason, q, now_s)
+
+        q0, qd0 = self._start_state(q, qd)
+        t = lambda a: torch.as_tensor(np.asarray(a), dtype=self.dtype, device=self.device)  # noqa: E731
+        self.rollout.goal = RolloutGoal(
+            q0_rad=t(q0), qd0_rad_s=t(qd0), p_target_body_m=t(target),
+            roll_target_rad=self._roll_rad,
+            gripper_rad=joint_state.gripper_open_fraction * self.rollout.gripper_lower_rad,
+            world_R_body=t(self._world_T_body[:3, :3]), p_body_world_m=t(self._world_T_body[:3, 3]),
+            field=self._field)
+        previous_mean, previous_std = self.mppi.mean.clone(), self.mppi.std.clone()
+        start = time.perf_counter()
+        self.mppi.optimize()
+        if self.device.type == "cuda":
+            torch.cuda.synchronize(self.device)
+        solve_time = time.perf_counter() - start
+        status, reason = "ok", ""
+        budget = self.config.safety.cycle_budget_s
+        if budget is not None and solve_time > budget:
+            self.mppi.mean, self.mppi.std = previous_mean, previous_std
+            status = "overrun"
+            reason = f"solve took {solve_time * 1e3:.1f} ms (budget {budget * 1e3:.1f} ms)"
+        q_next, qd_next = integrate(t(q0), t(qd0), self.mppi.mean[:, None, :1],
+                                    self.config.mppi.dt_s)
+        position = q_next[:, 0, 0].cpu().double().numpy()
+        velocity = qd_next[:, 0, 0].cpu().double().numpy()
+        clipped = np.clip(position, self._lower, self._upper)
+        velocity = np.where(clipped != position, 0.0, np.clip(velocity, -self._vmax, self._vmax))
+        self.mppi.shift()
+        self._last_command = (clipped, velocity)
+        self._last_tracked = target
+        return ControlOutput(position_rad=clipped, velocity_rad_s=velocity, status=status,
+                             reason=reason, mode=self._mode, p_reference_body_m=target,
+                             solve_time_s=solve_time, field_version=self._field.grid.version,
+                             stamp_s=now_s)
+
+    # ----------------------------------------------------------------- helpers
+    def _p_grasp_body(self) -> np.ndarray | None:
+        if self._p_grasp_world is None:
+            return None
+        return transform_points(invert_transform(self._world_T_body), self._p_grasp_world)
+
+    def _tracked_reference(self, now_s: float) -> tuple[np.ndarray | None, str]:
+        p_grasp = self._p_grasp_body()
+        if self._mode == "autonomous":
+            if p_grasp is None:
+                return None, "autonomous mode needs a grasp frame"
+            target = p_grasp
+        else:
+            if self._p_reference_body is None:
+                return None, "no reference yet"
+            target = potential_field(self._p_reference_body, p_grasp, self.config.assist)
+        if not (np.all(np.isfinite(target)) and np.isfinite(self._roll_rad)):
+            return None, "reference is not finite"
+        if self._blend_from is not None:
+            if self._blend_start_s is None:
+                self._blend_start_s = now_s
+            alpha = (now_s - self._blend_start_s) / max(self.config.safety.mode_blend_s, 1e-9)
+            if alpha >= 1.0:
+                self._blend_from = None
+            else:
+                target = self._blend_from + alpha * (target - self._blend_from)
+        return target, ""
+
+    def _start_state(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Roll out from the previous command while the arm follows it, else resynchronise."""
+        if self._last_command is not None:
+            q_cmd, qd_cmd = self._last_command
+            if np.max(np.abs(q - q_cmd)) <= self.config.safety.resync_threshold_rad:
+                return q_cmd, qd_cmd
+        self.mppi.reset()
+        return q, np.clip(qd, -self._vmax, self._vmax)
+
+    def _hold(self, reason: str, q: np.ndarray | None, now_s: float) -> ControlOutput:
+        self.reset()
+        field_version = None if self._field is None else self._field.grid.version
+        position = None if q is None else np.clip(q, self._lower, self._upper)
+        velocity = None if q is None else np.zeros(6)
+        return ControlOutput(position_rad=position, velocity_rad_s=velocity, status="hold",
+                             reason=reason, mode=self._mode, p_reference_body_m=None,
+                             solve_time_s=0.0, field_version=field_version, stamp_s=now_s)
+
+
+def _vector3(value: np.ndarray, name: str) -> np.ndarray:
+    array = np.asarray(value, dtype=float).reshape(-1)
+    if array.shape != (3,):
+        raise ValueError(f"{name} must have 3 elements, got shape {np.shape(value)}")
+    return array.copy()

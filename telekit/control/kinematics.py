@@ -1,0 +1,134 @@
+"""Batched forward kinematics in torch, built from the project's :class:`KinematicTree`.
+
+One pass maps B arm configurations to the poses of the links the controller needs (the
+collision-sphere links, the tool and their ancestors) and to the centres of every collision
+sphere. The numbers come from the URDF through :mod:`telekit.robot.kinematics`; nothing is
+copied. Works unchanged on CPU and CUDA.
+
+Tensors are **batch-last** ((..., B)): on a CPU, element-wise work over a long contiguous
+last axis is an order of magnitude faster than over trailing 3×3 blocks.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from telekit.robot.interface import ARM_JOINTS, GRIPPER_JOINT
+from telekit.robot.model import RobotModel
+
+__all__ = ["TorchKinematics", "KinematicsOutput"]
+
+
+@dataclass(frozen=True)
+class KinematicsOutput:
+    """FK of B configurations, everything in the body frame.
+
+    Attributes:
+        body_R_link: (L, 3, 3, B) link orientations, links in ``TorchKinematics.links`` order.
+        p_link_body_m: (L, 3, B) link origins.
+        p_spheres_body_m: (S, 3, B) collision-sphere centres, spheres in the model's order.
+    """
+
+    body_R_link: torch.Tensor
+    p_link_body_m: torch.Tensor
+    p_spheres_body_m: torch.Tensor
+
+
+class TorchKinematics:
+    """Forward kinematics of the arm for batches of joint angles (``ARM_JOINTS`` order).
+
+    Each revolute joint's local rotation is ``F·Rot(a, q) = F + sin q·F[a]× + (1 − cos q)·F[a]×²``
+    (Rodrigues with the fixed origin rotation ``F`` folded in), so one small matrix product per
+    joint gives all B local rotations.
+
+    Args:
+        model: the robot model (URDF tree and collision spheres).
+        device, dtype: where the tensors live.
+        extra_links: further links to compute (e.g. ``("hand_optical",)``); the tool link,
+            ``arm_link_wr1`` and every sphere link are always included.
+    """
+
+    def __init__(self, model: RobotModel, device: str | torch.device = "cpu",
+                 dtype: torch.dtype = torch.float32, extra_links: tuple[str, ...] = ()) -> None:
+        tree = model.tree
+        self.device = torch.device(device)
+        self.dtype = dtype
+        wanted = set(model.spheres.link_names) | {model.tool_link, "arm_link_wr1"}
+        wanted |= set(extra_links)
+        parent_of = {j.child: j for j in tree.joints}
+        needed = set()
+        for link in wanted:
+            while link != tree.root:
+                needed.add(link)
+                link = parent_of[link].parent
+        joints = [j for j in tree.joints if j.child in needed]
+        self.links: tuple[str, ...] = tuple(j.child for j in joints)
+        index = {tree.root: -1} | {name: i for i, name in enumerate(self.links)}
+        self._parent = [index[j.parent] for j in joints]
+        # joint variable: arm joint 0..5, 6 for the gripper finger, -1 for a fixed joint
+        variables = {name: i for i, name in enumerate(ARM_JOINTS)} | {GRIPPER_JOINT: 6}
+        self._variable = []
+        local, fixed_p = [], []
+        for joint in joints:
+            if joint.kind == "prismatic":
+                raise ValueError(f"joint {joint.name}: prismatic joints are not supported")
+            moving = joint.kind in ("revolute", "continuous")
+            self._variable.append(variables[joint.name] if moving else -1)
+            x, y, z = joint.axis
+            skew = np.array([[0, -z, y], [z, 0, -x], [-y, x, 0]])
+            fixed = joint.parent_T_joint[:3, :3]
+            # rows: 9 entries of the local rotation; columns: coefficients of [1, sin q, 1-cos q]
+            local.append(np.stack([fixed.reshape(9), (fixed @ skew).reshape(9),
+                                   (fixed @ skew @ skew).reshape(9)], axis=1))
+            fixed_p.append(joint.parent_T_joint[:3, 3])
+        as_tensor = lambda a: torch.as_tensor(np.asarray(a), dtype=dtype, device=self.device)  # noqa: E731
+        self._local = as_tensor(local)  # (J, 9, 3)
+        self._fixed_p = as_tensor(fixed_p)  # (J, 3)
+        spheres = model.spheres
+        self.sphere_link_index = torch.as_tensor([self.links.index(n) for n in spheres.link_names],
+                                                 device=self.device)
+        self._sphere_groups = []  # (link index, sphere slice, centres (n, 3))
+        for link in dict.fromkeys(spheres.link_names):
+            ids = [i for i, n in enumerate(spheres.link_names) if n == link]
+            if ids != list(range(ids[0], ids[-1] + 1)):
+                raise ValueError(f"spheres of link {link} must be listed together")
+            self._sphere_groups.append((self.links.index(link), slice(ids[0], ids[-1] + 1),
+                                        as_tensor(spheres.centers_link_m[ids])))
+        self.tool_index = self.links.index(model.tool_link)
+
+    def link_index(self, name: str) -> int:
+        return self.links.index(name)
+
+    def forward(self, q_rad: torch.Tensor, gripper_rad: float = 0.0) -> KinematicsOutput:
+        """FK of ``q_rad`` (6, B) (batch-last) with the finger joint at ``gripper_rad``."""
+        batch = q_rad.shape[-1]
+        options = {"dtype": self.dtype, "device": self.device}
+        ones = torch.ones(batch, **options)
+        body_r_link = torch.empty(len(self.links), 3, 3, batch, **options)
+        p_link = torch.empty(len(self.links), 3, batch, **options)
+        for i, parent in enumerate(self._parent):
+            variable = self._variable[i]
+            if variable >= 0:
+                angle = q_rad[variable] if variable < 6 else ones * gripper_rad
+                basis = torch.stack([ones, torch.sin(angle), 1 - torch.cos(angle)])
+                local = (self._local[i] @ basis).view(3, 3, batch)
+            else:
+                local = self._local[i][:, 0].view(3, 3, 1)
+            if parent < 0:
+                body_r_link[i] = local
+                p_link[i] = self._fixed_p[i].view(3, 1)
+            else:
+                parent_r = body_r_link[parent]
+                torch.sum(parent_r[:, :, None, :] * local[None, :, :, :], 1, out=body_r_link[i])
+                torch.add(p_link[parent], (parent_r * self._fixed_p[i].view(1, 3, 1)).sum(1),
+                          out=p_link[i])
+        spheres = torch.empty(len(self.sphere_link_index), 3, batch, **options)
+        for link, rows, centers in self._sphere_groups:
+            # centre_body[s, i] = p_link[i] + sum_j R[i, j] c[s, j]
+            r_t = body_r_link[link].transpose(0, 1).reshape(3, 3 * batch)
+            torch.add(p_link[link][None], (centers @ r_t).view(-1, 3, batch), out=spheres[rows])
+        return KinematicsOutput(body_R_link=body_r_link, p_link_body_m=p_link,
+                                p_spheres_body_m=spheres)
