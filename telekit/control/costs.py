@@ -167,6 +167,7 @@ class SelfCollisionCost:
                                       device=device)
         self._box_half = torch.as_tensor(np.array([s for s, _ in boxes]) / 2, dtype=dtype,
                                          device=device)
+        self._boxes_aligned = all(np.allclose(p[:3, :3], np.eye(3)) for _, p in boxes)
         self._steps = torch.arange(0, horizon, config.horizon_stride, device=device)
         self._stride = config.horizon_stride
 
@@ -178,8 +179,9 @@ class SelfCollisionCost:
         centres = p.index_select(0, self._body_spheres)  # (S_b, 3, B)
         box = []
         for k in range(len(self._box_p)):
-            local = torch.einsum("ji,sjb->sib", self._box_r[k],
-                                 centres - self._box_p[k].view(1, 3, 1))
+            local = centres - self._box_p[k].view(1, 3, 1)
+            if not self._boxes_aligned:
+                local = torch.einsum("ji,sjb->sib", self._box_r[k], local)
             q = local.abs() - self._box_half[k].view(1, 3, 1)
             outside = q.clamp(min=0).square().sum(1).sqrt()
             box.append(outside + q.max(1).values.clamp(max=0) - self._body_radius)
@@ -198,22 +200,34 @@ class SelfCollisionCost:
 class WorldCollisionCost:
     """(iv-b) Σ_spheres smoothed_penetration(ESDF(c) − r − buffer) against the distance field."""
 
-    def __init__(self, config: WorldCollisionCostConfig, model: RobotModel,
+    def __init__(self, config: WorldCollisionCostConfig, model: RobotModel, horizon: int,
                  device: torch.device, dtype: torch.dtype) -> None:
         self.config = config
         radii = model.spheres.radii_m + model.spheres.buffer_m
         self._radius = torch.as_tensor(radii, dtype=dtype, device=device).view(-1, 1)
+        self._steps = torch.arange(0, horizon, config.horizon_stride, device=device)
+        self._stride = config.horizon_stride
 
-    def distances(self, s: RolloutState) -> torch.Tensor:
-        """(S, B) signed distance of every sphere surface to the environment."""
-        p = s.fk.p_spheres_body_m  # (S, 3, B)
-        n_spheres, _, batch = p.shape
-        p_world = (s.world_R_body @ p.transpose(0, 1).reshape(3, -1)) + s.p_body_world_m.view(3, 1)
-        return s.field.distance(p_world).view(n_spheres, batch) - self._radius
+    def distances(self, p_spheres_body_m: torch.Tensor, world_R_body: torch.Tensor,
+                  p_body_world_m: torch.Tensor, field: TorchGridDistance) -> torch.Tensor:
+        """(S, B) signed distance of every sphere surface (centres (S, 3, B)) to the world."""
+        n_spheres, _, batch = p_spheres_body_m.shape
+        p_world = world_R_body @ p_spheres_body_m.transpose(0, 1).reshape(3, -1)
+        p_world = p_world + p_body_world_m.view(3, 1)
+        return field.distance(p_world).view(n_spheres, batch) - self._radius
 
     def __call__(self, s: RolloutState) -> torch.Tensor:
-        cost = smoothed_penetration(self.distances(s), self.config.activation_m).sum(0)
-        return self.config.weight * cost.view(s.shape)
+        n, h = s.shape
+        p = s.fk.p_spheres_body_m
+        if self._stride > 1:
+            p = p.view(-1, 3, n, h).index_select(3, self._steps).reshape(p.shape[0], 3, -1)
+        d = self.distances(p, s.world_R_body, s.p_body_world_m, s.field)
+        cost = smoothed_penetration(d, self.config.activation_m).sum(0).view(n, -1)
+        if self._stride == 1:
+            return self.config.weight * cost
+        out = torch.zeros(n, h, dtype=cost.dtype, device=cost.device)
+        out[:, self._steps] = cost * self._stride
+        return self.config.weight * out
 
 
 class TerminalCost:

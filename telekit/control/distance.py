@@ -1,15 +1,16 @@
 """Trilinear signed-distance queries on a :class:`DistanceGrid` snapshot, in torch.
 
 Same semantics as :meth:`DistanceGrid.query`: trilinear interpolation between voxel centres,
-``grid.outside_m`` (free) outside the grid. The eight corner values of every cell are packed
-next to each other once per snapshot, so a query is one contiguous row gather plus seven
-lerps: constant time per point, whatever the grid size.
+``grid.outside_m`` (free) outside the grid. The interpolation is torch's ``grid_sample``
+(``align_corners=True`` puts the normalised coordinates ±1 on the first and last voxel
+centres): constant time per point, whatever the grid size, on CPU and CUDA.
 """
 
 from __future__ import annotations
 
 import numpy as np
 import torch
+import torch.nn.functional as F
 
 from telekit.geometry.distance_grid import DistanceGrid
 
@@ -28,34 +29,27 @@ class TorchGridDistance:
         self.grid = grid
         self.device = torch.device(device)
         self.dtype = dtype
-        sdf = grid.sdf_m
-        if min(sdf.shape) < 2:
+        sdf = np.array(grid.sdf_m)
+        if min(sdf.shape) < 2:  # grid_sample needs two samples per axis to interpolate
             sdf = np.pad(sdf, [(0, max(0, 2 - n)) for n in sdf.shape], mode="edge")
-        corners = [sdf[dx:dx + sdf.shape[0] - 1, dy:dy + sdf.shape[1] - 1,
-                       dz:dz + sdf.shape[2] - 1]
-                   for dx in (0, 1) for dy in (0, 1) for dz in (0, 1)]
-        cells = np.stack(corners, axis=-1).reshape(-1, 8)
-        self._cells = torch.as_tensor(cells, dtype=dtype, device=self.device)
-        self._cell_counts = [n - 1 for n in sdf.shape]
-        self._strides = torch.as_tensor(
-            [self._cell_counts[1] * self._cell_counts[2], self._cell_counts[2], 1],
-            device=self.device).view(3, 1)
-        self._origin = torch.as_tensor(np.array(grid.origin_world_m), dtype=dtype,
-                                       device=self.device).view(3, 1)
-        self._upper = torch.as_tensor(np.array(grid.shape) - 1, dtype=dtype,
-                                      device=self.device).view(3, 1)
-        self._max_cell = torch.as_tensor(self._cell_counts, device=self.device).view(3, 1) - 1
+        self._volume = torch.as_tensor(sdf, dtype=dtype, device=self.device)[None, None]
+        # normalised coordinate u = 2 i / (n - 1) - 1 of index i = (p - origin) / voxel, in
+        # grid_sample's (W, H, D) = (z, y, x) order
+        counts = np.array(sdf.shape, dtype=float)
+        scale = 2.0 / (grid.voxel_size_m * (counts - 1))
+        rows = np.zeros((3, 3))
+        rows[[0, 1, 2], [2, 1, 0]] = scale[[2, 1, 0]]
+        offset = -1.0 - (rows @ np.asarray(grid.origin_world_m))
+        limit = 1.0 + 1e-6 * (counts[[2, 1, 0]] > 1)
+        limit[counts[[2, 1, 0]] != np.array(grid.shape, dtype=float)[[2, 1, 0]]] = 1e-6 - 1.0
+        self._rows_t = torch.as_tensor(rows.T, dtype=dtype, device=self.device)
+        self._offset = torch.as_tensor(offset, dtype=dtype, device=self.device)
+        self._limit = torch.as_tensor(limit, dtype=dtype, device=self.device)
 
     def distance(self, points_world_m: torch.Tensor) -> torch.Tensor:
         """Signed distance at (3, M) points; returns (M,)."""
-        g = (points_world_m - self._origin) / self.grid.voxel_size_m
-        inside = ((g >= 0) & (g <= self._upper)).all(0)
-        g = torch.minimum(torch.clamp(g, min=0), self._upper)
-        cell = torch.minimum(g.floor().long(), self._max_cell)
-        t = g - cell
-        values = self._cells.index_select(0, (cell * self._strides).sum(0)).T
-        # corners ordered (dx, dy, dz) = 000, 001, 010, 011, 100, ...: lerp z, then y, then x
-        v = torch.lerp(values[0::2], values[1::2], t[2])
-        v = torch.lerp(v[0::2], v[1::2], t[1])
-        v = torch.lerp(v[0], v[1], t[0])
-        return torch.where(inside, v, torch.full_like(v, self.grid.outside_m))
+        u = torch.addmm(self._offset, points_world_m.T, self._rows_t)  # (M, 3)
+        value = F.grid_sample(self._volume, u.view(1, 1, 1, -1, 3), mode="bilinear",
+                              padding_mode="border", align_corners=True).view(-1)
+        inside = (u.abs() <= self._limit).all(1)
+        return torch.where(inside, value, torch.full_like(value, self.grid.outside_m))

@@ -79,8 +79,8 @@ class ArmRollout:
             "smoothness": SmoothnessCost(costs.smoothness, config.mppi.dt_s),
             "self_collision": SelfCollisionCost(costs.self_collision, model, h, self.device,
                                                 dtype),
-            "world_collision": WorldCollisionCost(costs.world_collision, model, self.device,
-                                                  dtype),
+            "world_collision": WorldCollisionCost(costs.world_collision, model, h,
+                                                  self.device, dtype),
             "terminal": TerminalCost(costs.terminal),
         }
         self.gripper_lower_rad = model.tree.joint(GRIPPER_JOINT).lower

@@ -106,7 +106,8 @@ def _cone(p: np.ndarray, size: tuple[float, ...]) -> np.ndarray:
     q = np.stack([np.linalg.norm(p[..., :2], axis=-1), p[..., 2]], axis=-1)
     vertices = np.array([[0.0, 0.0], [r, 0.0], [0.0, h]])
     dist = np.full(q.shape[:-1], np.inf)
-    for a, b in ((vertices[0], vertices[1]), (vertices[1], vertices[2]), (vertices[2], vertices[0])):
+    # the base and the slanted side only: the triangle's third edge is the axis, not a surface
+    for a, b in ((vertices[0], vertices[1]), (vertices[1], vertices[2])):
         edge = b - a
         t = np.clip(((q - a) @ edge) / (edge @ edge), 0, 1)
         dist = np.minimum(dist, np.linalg.norm(q - (a + t[..., None] * edge), axis=-1))
