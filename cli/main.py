@@ -18,6 +18,7 @@ __all__ = ["main", "cli"]
 
 COMMAND_MODULES = (
     "telekit.cli.sim",
+    "telekit.cli.control",
 )
 
 

@@ -90,8 +90,14 @@ class ArmRollout:
         """Integrate (6, N, H) accelerations from the goal's start state and run FK."""
         g = self.goal
         q, qd = integrate(g.q0_rad, g.qd0_rad_s, qdd_rad_s2, self.config.mppi.dt_s)
-        fk = self.kinematics.forward(q.reshape(6, -1), g.gripper_rad)
-        return RolloutState(q_rad=q, qd_rad_s=qd, qdd_rad_s2=qdd_rad_s2, fk=fk,
+        return self.state_of(q, qd, qdd_rad_s2)
+
+    def state_of(self, q_rad: torch.Tensor, qd_rad_s: torch.Tensor, qdd_rad_s2: torch.Tensor
+                 ) -> RolloutState:
+        """RolloutState of given (6, N, H) trajectories (FK included) under the current goal."""
+        g = self.goal
+        fk = self.kinematics.forward(q_rad.reshape(6, -1), g.gripper_rad)
+        return RolloutState(q_rad=q_rad, qd_rad_s=qd_rad_s, qdd_rad_s2=qdd_rad_s2, fk=fk,
                             tool_index=self.kinematics.tool_index,
                             p_target_body_m=g.p_target_body_m, roll_target_rad=g.roll_target_rad,
                             world_R_body=g.world_R_body, p_body_world_m=g.p_body_world_m,

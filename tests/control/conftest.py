@@ -1,0 +1,32 @@
+"""Shared fixtures of the controller tests."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+import torch
+
+from telekit.control.config import ControllerConfig
+from telekit.geometry.distance_grid import DistanceGrid
+
+
+@pytest.fixture(autouse=True)
+def _threads():
+    torch.set_num_threads(2)
+    torch.manual_seed(0)
+
+
+def small_config(particles: int = 48, horizon: int = 8, **safety) -> ControllerConfig:
+    """A cheap controller for logic tests (the wall-time budget is off unless given)."""
+    base = ControllerConfig()
+    safety = {"cycle_budget_s": None} | safety
+    return base.replace(mppi=dataclasses.replace(base.mppi, particles=particles, horizon=horizon),
+                        safety=dataclasses.replace(base.safety, **safety))
+
+
+def free_grid(stamp_s: float = 0.0) -> DistanceGrid:
+    """A distance field with nothing in it (1 m everywhere)."""
+    return DistanceGrid(sdf_m=np.ones((4, 4, 4), np.float32), origin_world_m=[-1, -1, -1],
+                        voxel_size_m=1.0, stamp_s=stamp_s)

@@ -1,0 +1,28 @@
+"""The controller YAML: shipped defaults load, unknown keys are named."""
+
+from __future__ import annotations
+
+import pytest
+
+from telekit.control.config import ControllerConfig, load_controller_config
+from telekit.errors import UserError
+
+
+def test_shipped_yaml_equals_paper_defaults():
+    config = load_controller_config()
+    assert config.mppi.particles == 400 and config.mppi.horizon == 24
+    assert config.mppi.dt_s == 0.02
+    assert config.assist.activation_radius_m == 0.4 and config.assist.k_att == 0.2
+    assert config == ControllerConfig()
+
+
+def test_unknown_key_is_named(tmp_path):
+    path = tmp_path / "c.yaml"
+    path.write_text("costs:\n  world_collision:\n    wieght: 3\n")
+    with pytest.raises(UserError, match="costs.world_collision.*'wieght'"):
+        load_controller_config(path)
+
+
+def test_wrong_type_is_named():
+    with pytest.raises(UserError, match="mppi.particles"):
+        ControllerConfig.from_dict({"mppi": {"particles": "many"}})

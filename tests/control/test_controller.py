@@ -1,0 +1,150 @@
+"""Controller behaviour: guards, overrun, modes (fast, no simulator)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+import torch
+
+from telekit.control.controller import ArmController
+from telekit.control.rollout import integrate
+from telekit.robot.interface import JointState
+from telekit.robot.model import load_robot_model
+
+from .conftest import free_grid, small_config
+
+READY = np.array([0.0, -1.83, 2.566, 0.0, -0.736, 0.0])
+
+
+def _state(q=READY, qd=None, stamp=0.0) -> JointState:
+    return JointState(stamp_s=stamp, position_rad=np.asarray(q, float),
+                      velocity_rad_s=np.zeros(6) if qd is None else np.asarray(qd, float),
+                      gripper_open_fraction=0.0)
+
+
+def _tool_body(q=READY) -> np.ndarray:
+    return load_robot_model().body_T_link(q)["tool"][:3, 3]
+
+
+def _controller(**safety) -> ArmController:
+    controller = ArmController(small_config(**safety))
+    controller.set_distance_field(free_grid())
+    controller.set_reference(_tool_body() + [0.0, 0.1, 0.0], 0.0)
+    return controller
+
+
+def test_step_moves_toward_reference_within_limits():
+    controller = _controller()
+    out = controller.step(_state(), 0.0)
+    assert out.status == "ok" and out.reason == ""
+    model = controller.model
+    assert np.all(out.position_rad >= model.joint_lower_rad)
+    assert np.all(out.position_rad <= model.joint_upper_rad)
+    assert out.field_version == 0
+
+
+def test_nan_reference_holds_current_configuration():
+    controller = _controller()
+    controller.set_reference(np.array([np.nan, 0.0, 0.5]), 0.0)
+    q = READY + 0.01
+    out = controller.step(_state(q), 0.0)
+    assert out.status == "hold" and "reference is not finite" in out.reason
+    np.testing.assert_array_equal(out.position_rad, q)
+    np.testing.assert_array_equal(out.velocity_rad_s, np.zeros(6))
+
+
+def test_nan_joint_state_holds_last_valid_configuration():
+    controller = _controller()
+    controller.step(_state(), 0.0)
+    bad = READY.copy()
+    bad[2] = np.nan
+    out = controller.step(_state(bad), 0.02)
+    assert out.status == "hold" and "joint state is not finite" in out.reason
+    np.testing.assert_array_equal(out.position_rad, READY)
+    first = ArmController(small_config())
+    first.set_distance_field(free_grid())
+    nothing = first.step(_state(bad), 0.0)
+    assert nothing.status == "hold" and nothing.position_rad is None
+
+
+def test_stale_or_missing_field_holds():
+    controller = ArmController(small_config(max_field_age_s=1.0))
+    controller.set_reference(_tool_body(), 0.0)
+    out = controller.step(_state(), 0.0)
+    assert out.status == "hold" and out.reason == "no distance field"
+    controller.set_distance_field(free_grid(stamp_s=5.0))
+    assert controller.step(_state(), 5.5).status == "ok"
+    out = controller.step(_state(), 6.5)
+    assert out.status == "hold" and "old" in out.reason
+    np.testing.assert_array_equal(out.position_rad, READY)
+
+
+def test_overrun_executes_previous_plan_shifted():
+    controller = _controller(cycle_budget_s=1e-9)
+    first = controller.step(_state(), 0.0)
+    assert first.status == "overrun" and "budget" in first.reason
+    plan = torch.linspace(-1, 1, 6 * 8).view(6, 8).to(controller.mppi.mean.dtype)
+    controller.mppi.mean = plan.clone()
+    out = controller.step(_state(first.position_rad), 0.02)
+    assert out.status == "overrun"
+    as_t = lambda a: torch.as_tensor(a, dtype=plan.dtype)  # noqa: E731
+    q, _ = integrate(as_t(first.position_rad), as_t(first.velocity_rad_s), plan[:, None, :1],
+                     0.02)
+    np.testing.assert_allclose(out.position_rad, q[:, 0, 0].double().numpy(), atol=1e-6)
+    torch.testing.assert_close(controller.mppi.mean[:, :-1], plan[:, 1:])
+
+
+def test_command_is_clipped_to_limits():
+    controller = _controller()
+    model = controller.model
+    q = np.clip(READY, model.joint_lower_rad, model.joint_upper_rad)
+    q[3] = model.joint_upper_rad[3]
+    out = controller.step(_state(q, qd=[0, 0, 0, 5.0, 0, 0]), 0.0)
+    assert np.all(out.position_rad <= model.joint_upper_rad)
+    assert np.all(out.position_rad >= model.joint_lower_rad)
+
+
+def test_autonomous_needs_grasp_frame_and_switch_is_smooth():
+    controller = _controller()
+    controller.set_mode("autonomous")
+    out = controller.step(_state(), 0.0)
+    assert out.status == "hold" and "grasp frame" in out.reason
+    controller.set_mode("shared")
+    with pytest.raises(ValueError, match="unknown mode"):
+        controller.set_mode("manual")
+    reference = controller.step(_state(), 0.0).p_reference_body_m
+    controller.set_grasp_frame(_tool_body() + [0.0, -0.6, 0.0])  # beyond d_a: no pull
+    controller.set_mode("autonomous")
+    tracked = [controller.step(_state(), 0.02 * k).p_reference_body_m for k in range(1, 40)]
+    steps = np.linalg.norm(np.diff(np.vstack([reference] + tracked), axis=0), axis=1)
+    # the 0.7 m jump of the target is spread over the 0.5 s blend
+    assert steps.max() < 0.7 * 0.02 / 0.5 * 1.6
+    np.testing.assert_allclose(tracked[-1], _tool_body() + [0.0, -0.6, 0.0])
+
+
+def test_potential_field_applied_in_shared_mode():
+    controller = _controller()
+    p_t = _tool_body() + [0.0, 0.1, 0.0]
+    controller.set_grasp_frame(_tool_body() + [0.0, 0.3, 0.0])  # world = body here
+    out = controller.step(_state(), 0.0)
+    np.testing.assert_allclose(out.p_reference_body_m, p_t + 0.2 * np.array([0.0, 0.2, 0.0]))
+
+
+@pytest.mark.gpu
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="needs CUDA")
+def test_cuda_matches_cpu():
+    outputs = []
+    for device in ("cpu", "cuda"):
+        controller = ArmController(small_config(particles=128, horizon=12), device=device)
+        controller.set_distance_field(free_grid())
+        controller.set_reference(_tool_body() + [0.05, 0.1, -0.05], 0.0)
+        outputs.append([controller.step(_state(), 0.02 * k).position_rad for k in range(3)])
+    np.testing.assert_allclose(outputs[0], outputs[1], atol=2e-3)
+
+
+def test_config_replace_is_frozen():
+    config = small_config()
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        config.mppi.particles = 3  # type: ignore[misc]
