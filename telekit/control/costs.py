@@ -143,90 +143,197 @@ class SelfCollisionCost:
     Sphere radii include the model's buffer. Body boxes come from the URDF's collision
     geometry of the root link (``urdf_collision_shapes``); links listed in the sphere file's
     ``body_boxes_ignore`` (those mounted on the body) are not checked against them.
+
+    Exact culling keeps it cheap: every link gets a bounding sphere around its collision
+    spheres, and a link pair (or link–body pair) is only expanded into its sphere pairs for the
+    states where the bounding spheres are closer than the activation distance (elsewhere every
+    sphere pair of it costs exactly zero).
     """
 
-    def __init__(self, config: SelfCollisionCostConfig, model: RobotModel, horizon: int,
-                 device: torch.device, dtype: torch.dtype) -> None:
+    def __init__(self, config: SelfCollisionCostConfig, model: RobotModel, links: tuple[str, ...],
+                 horizon: int, device: torch.device, dtype: torch.dtype) -> None:
         self.config = config
         spheres = model.spheres
         radii = spheres.radii_m + spheres.buffer_m
-        pairs = spheres.self_collision_pairs()
-        self._i = torch.as_tensor(pairs[:, 0], device=device)
-        self._j = torch.as_tensor(pairs[:, 1], device=device)
-        self._pair_radius = torch.as_tensor(radii[pairs[:, 0]] + radii[pairs[:, 1]], dtype=dtype,
-                                            device=device).view(-1, 1)
-        checked = [k for k, link in enumerate(spheres.link_names)
-                   if link not in spheres.body_ignore_links]
-        self._body_spheres = torch.as_tensor(checked, device=device)
-        self._body_radius = torch.as_tensor(radii[checked], dtype=dtype, device=device).view(-1, 1)
+        as_t = lambda a: torch.as_tensor(np.asarray(a), dtype=dtype, device=device)  # noqa: E731
+        self._radius = as_t(radii).view(-1, 1)
+        arm_links = spheres.links
+        self._link_fk_index = torch.as_tensor([links.index(n) for n in arm_links], device=device)
+        centres, bounds = [], []
+        for link in arm_links:
+            ids = [k for k, n in enumerate(spheres.link_names) if n == link]
+            c = spheres.centers_link_m[ids]
+            middle = (c.min(0) + c.max(0)) / 2
+            centres.append(middle)
+            bounds.append(np.max(np.linalg.norm(c - middle, axis=1) + radii[ids]))
+        self._bound_centre_link = as_t(centres)  # (L, 3) in each link's frame
+        self._bound_radius = as_t(bounds)  # (L,)
+        self._groups = []  # (link a, link b, sphere slice a, sphere slice b, radius sums)
+        pairs = {tuple(p) for p in spheres.self_collision_pairs().tolist()}
+        rows = {link: [k for k, n in enumerate(spheres.link_names) if n == link]
+                for link in arm_links}
+        ranges = {link: slice(ids[0], ids[-1] + 1) for link, ids in rows.items()}
+        for a, link_a in enumerate(arm_links):
+            for b in range(a + 1, len(arm_links)):
+                link_b = arm_links[b]
+                checked = {(i, j) in pairs for i in rows[link_a] for j in rows[link_b]}
+                if checked != {False}:
+                    if checked != {True}:
+                        raise ValueError(f"sphere pairs of {link_a}/{link_b} are partly ignored")
+                    radius = radii[rows[link_a]][:, None] + radii[rows[link_b]][None, :]
+                    self._groups.append((a, b, ranges[link_a], ranges[link_b],
+                                         as_t(radius)[..., None]))
         boxes = [(size, pose) for kind, size, pose in
                  urdf_collision_shapes(model.urdf_path).get(model.tree.root, []) if kind == "box"]
-        self._box_r = torch.as_tensor(np.array([p[:3, :3] for _, p in boxes]), dtype=dtype,
-                                      device=device)  # (K, 3, 3) body_R_box
-        self._box_p = torch.as_tensor(np.array([p[:3, 3] for _, p in boxes]), dtype=dtype,
-                                      device=device)
-        self._box_half = torch.as_tensor(np.array([s for s, _ in boxes]) / 2, dtype=dtype,
-                                         device=device)
-        self._boxes_aligned = all(np.allclose(p[:3, :3], np.eye(3)) for _, p in boxes)
-        self._steps = torch.arange(0, horizon, config.horizon_stride, device=device)
+        self._box_r = as_t([p[:3, :3] for _, p in boxes])  # (K, 3, 3) body_R_box
+        self._box_p_local = as_t([p[:3, :3].T @ p[:3, 3] for _, p in boxes]).view(-1, 3, 1)
+        self._box_half = as_t([s for s, _ in boxes]).view(-1, 3, 1) / 2
+        self._body_links = []  # (link, its sphere slice)
+        for a, link in enumerate(arm_links):
+            if link not in spheres.body_ignore_links and boxes:
+                self._body_links.append((a, ranges[link]))
         self._stride = config.horizon_stride
 
-    def distances(self, p_spheres_body_m: torch.Tensor) -> torch.Tensor:
-        """(P + K·S_b, B) signed surface distances of checked pairs and sphere–box pairs."""
-        p = p_spheres_body_m
-        pair = (p.index_select(0, self._i) - p.index_select(0, self._j)).square().sum(1).sqrt()
-        pair = pair - self._pair_radius
-        centres = p.index_select(0, self._body_spheres)  # (S_b, 3, B)
-        box = []
-        for k in range(len(self._box_p)):
-            local = centres - self._box_p[k].view(1, 3, 1)
-            if not self._boxes_aligned:
-                local = torch.einsum("ji,sjb->sib", self._box_r[k], local)
-            q = local.abs() - self._box_half[k].view(1, 3, 1)
-            outside = q.clamp(min=0).square().sum(1).sqrt()
-            box.append(outside + q.max(1).values.clamp(max=0) - self._body_radius)
-        return torch.cat([pair] + box)
+    def _box_distance(self, p_body_m: torch.Tensor) -> torch.Tensor:
+        """(K, M) signed distance of (3, M) points to each body box."""
+        local = torch.einsum("kji,jm->kim", self._box_r, p_body_m) - self._box_p_local
+        q = local.abs() - self._box_half
+        inner = torch.maximum(torch.maximum(q[:, 0], q[:, 1]), q[:, 2]).clamp(max=0)
+        return q.clamp(min=0).square().sum(1).sqrt() + inner
+
+    def state_cost(self, p: torch.Tensor, body_r_link: torch.Tensor, p_link: torch.Tensor
+                   ) -> torch.Tensor:
+        """(M,) unweighted cost of M states: spheres (S, 3, M), and the arm links' poses
+        (L, 3, 3, M), (L, 3, M) in the model's sphere-link order."""
+        eta = self.config.activation_m
+        centre = p_link + (body_r_link * self._bound_centre_link[:, None, :, None]).sum(2)
+        cost = torch.zeros(p.shape[-1], dtype=p.dtype, device=p.device)
+        for a, b, rows_a, rows_b, radius in self._groups:
+            bound = (centre[a] - centre[b]).square().sum(0).sqrt()
+            near = self._near(bound - self._bound_radius[a] - self._bound_radius[b] < eta)
+            if near is None or near.numel():
+                pa, pb = self._take(p[rows_a], near), self._take(p[rows_b], near)
+                d = (pa[:, None] - pb[None]).square().sum(2).sqrt() - radius
+                self._add(cost, near, smoothed_penetration(d, eta).sum((0, 1)))
+        for a, rows in self._body_links:
+            bound = self._box_distance(centre[a]).min(0).values - self._bound_radius[a]
+            near = self._near(bound < eta)
+            if near is None or near.numel():
+                pn = self._take(p[rows], near)  # (n, 3, m)
+                d = self._box_distance(pn.transpose(0, 1).reshape(3, -1)).view(
+                    -1, pn.shape[0], pn.shape[2]) - self._radius[rows].view(1, -1, 1)
+                self._add(cost, near, smoothed_penetration(d, eta).sum((0, 1)))
+        return cost
+
+    @staticmethod
+    def _near(mask: torch.Tensor) -> torch.Tensor | None:
+        """Indices of the states to expand; None when most are (then all are expanded)."""
+        near = mask.nonzero()[:, 0]
+        return None if near.numel() > mask.shape[0] // 2 else near
+
+    @staticmethod
+    def _take(x: torch.Tensor, near: torch.Tensor | None) -> torch.Tensor:
+        return x if near is None else x.index_select(-1, near)
+
+    @staticmethod
+    def _add(cost: torch.Tensor, near: torch.Tensor | None, value: torch.Tensor) -> None:
+        if near is None:
+            cost += value
+        else:
+            cost.index_add_(0, near, value)
 
     def __call__(self, s: RolloutState) -> torch.Tensor:
         n, h = s.shape
-        p = s.fk.p_spheres_body_m.view(-1, 3, n, h).index_select(3, self._steps)
-        d = self.distances(p.reshape(p.shape[0], 3, -1))
-        cost = smoothed_penetration(d, self.config.activation_m).sum(0).view(n, -1)
+        k = self._stride
+
+        def every_kth(x: torch.Tensor) -> torch.Tensor:
+            return x.view(*x.shape[:-1], n, h)[..., ::k].reshape(*x.shape[:-1], -1)
+
+        links = self._link_fk_index
+        cost = self.state_cost(every_kth(s.fk.p_spheres_body_m),
+                               every_kth(s.fk.body_R_link.index_select(0, links)),
+                               every_kth(s.fk.p_link_body_m.index_select(0, links))).view(n, -1)
         out = torch.zeros(n, h, dtype=cost.dtype, device=cost.device)
-        out[:, self._steps] = cost * self._stride
+        out[:, ::k] = cost * k
         return self.config.weight * out
 
 
 class WorldCollisionCost:
-    """(iv-b) Σ_spheres smoothed_penetration(ESDF(c) − r − buffer) against the distance field."""
+    """(iv-b) Σ_spheres smoothed_penetration(ESDF(c) − r − buffer) against the distance field.
 
-    def __init__(self, config: WorldCollisionCostConfig, model: RobotModel, horizon: int,
-                 device: torch.device, dtype: torch.dtype) -> None:
+    Exact culling: each link's bounding ball is queried first; a link whose ball is provably
+    farther than the activation distance (``TorchGridDistance.lower_bound_body``) costs zero
+    and its spheres are not queried for that state.
+    """
+
+    def __init__(self, config: WorldCollisionCostConfig, model: RobotModel,
+                 links: tuple[str, ...], device: torch.device, dtype: torch.dtype) -> None:
         self.config = config
-        radii = model.spheres.radii_m + model.spheres.buffer_m
-        self._radius = torch.as_tensor(radii, dtype=dtype, device=device).view(-1, 1)
-        self._steps = torch.arange(0, horizon, config.horizon_stride, device=device)
+        spheres = model.spheres
+        radii = spheres.radii_m + spheres.buffer_m
+        as_t = lambda a: torch.as_tensor(np.asarray(a), dtype=dtype, device=device)  # noqa: E731
+        self._radius = as_t(radii).view(-1, 1)
         self._stride = config.horizon_stride
+        self._links = []  # (fk link index, sphere slice, bound centre (3,), bound radius)
+        centres, bounds = [], []
+        for link in spheres.links:
+            ids = [k for k, n in enumerate(spheres.link_names) if n == link]
+            c = spheres.centers_link_m[ids]
+            middle = (c.min(0) + c.max(0)) / 2
+            centres.append(middle)
+            bounds.append(np.max(np.linalg.norm(c - middle, axis=1) + radii[ids]))
+            self._links.append(slice(ids[0], ids[-1] + 1))
+        self._link_fk_index = torch.as_tensor([links.index(n) for n in spheres.links],
+                                              device=device)
+        self._bound_centre_link = as_t(centres)
+        self._bound_radius = as_t(bounds)
 
     def distances(self, p_spheres_body_m: torch.Tensor, world_R_body: torch.Tensor,
                   p_body_world_m: torch.Tensor, field: TorchGridDistance) -> torch.Tensor:
-        """(S, B) signed distance of every sphere surface (centres (S, 3, B)) to the world."""
-        n_spheres, _, batch = p_spheres_body_m.shape
-        p_world = world_R_body @ p_spheres_body_m.transpose(0, 1).reshape(3, -1)
-        p_world = p_world + p_body_world_m.view(3, 1)
-        return field.distance(p_world).view(n_spheres, batch) - self._radius
+        """(S, M) signed distance of every sphere surface (centres (S, 3, M)) to the world."""
+        return field.distance_body(p_spheres_body_m, world_R_body, p_body_world_m) - self._radius
+
+    def state_cost(self, p: torch.Tensor, body_r_link: torch.Tensor, p_link: torch.Tensor,
+                   world_R_body: torch.Tensor, p_body_world_m: torch.Tensor,
+                   field: TorchGridDistance) -> torch.Tensor:
+        """(M,) unweighted cost of M states (spheres (S, 3, M), sphere links' poses)."""
+        eta = self.config.activation_m
+        centre = p_link + (body_r_link * self._bound_centre_link[:, None, :, None]).sum(2)
+        bound = field.lower_bound_body(centre, self._bound_radius, world_R_body, p_body_world_m)
+        near_mask = bound < eta  # (L, M)
+        cost = torch.zeros(p.shape[-1], dtype=p.dtype, device=p.device)
+        for a, rows in enumerate(self._links):
+            near = near_mask[a].nonzero()[:, 0]
+            if near.numel() == 0:
+                continue
+            everything = near.numel() > near_mask.shape[1] // 2
+            pn = p[rows] if everything else p[rows].index_select(-1, near)
+            d = field.distance_body(pn, world_R_body, p_body_world_m) - self._radius[rows]
+            value = smoothed_penetration(d, eta).sum(0)
+            if everything:
+                cost += value * near_mask[a]
+            else:
+                cost.index_add_(0, near, value)
+        return cost
 
     def __call__(self, s: RolloutState) -> torch.Tensor:
         n, h = s.shape
-        p = s.fk.p_spheres_body_m
-        if self._stride > 1:
-            p = p.view(-1, 3, n, h).index_select(3, self._steps).reshape(p.shape[0], 3, -1)
-        d = self.distances(p, s.world_R_body, s.p_body_world_m, s.field)
-        cost = smoothed_penetration(d, self.config.activation_m).sum(0).view(n, -1)
-        if self._stride == 1:
+        k = self._stride
+
+        def every_kth(x: torch.Tensor) -> torch.Tensor:
+            if k == 1:
+                return x
+            return x.view(*x.shape[:-1], n, h)[..., ::k].reshape(*x.shape[:-1], -1)
+
+        links = self._link_fk_index
+        cost = self.state_cost(every_kth(s.fk.p_spheres_body_m),
+                               every_kth(s.fk.body_R_link.index_select(0, links)),
+                               every_kth(s.fk.p_link_body_m.index_select(0, links)),
+                               s.world_R_body, s.p_body_world_m, s.field).view(n, -1)
+        if k == 1:
             return self.config.weight * cost
         out = torch.zeros(n, h, dtype=cost.dtype, device=cost.device)
-        out[:, self._steps] = cost * self._stride
+        out[:, ::k] = cost * k
         return self.config.weight * out
 
 

@@ -42,14 +42,50 @@ class TorchGridDistance:
         offset = -1.0 - (rows @ np.asarray(grid.origin_world_m))
         limit = 1.0 + 1e-6 * (counts[[2, 1, 0]] > 1)
         limit[counts[[2, 1, 0]] != np.array(grid.shape, dtype=float)[[2, 1, 0]]] = 1e-6 - 1.0
-        self._rows_t = torch.as_tensor(rows.T, dtype=dtype, device=self.device)
+        self._rows = torch.as_tensor(rows, dtype=dtype, device=self.device)
+        self._scale = torch.as_tensor(scale[[2, 1, 0]], dtype=dtype, device=self.device)
+        self._eye = torch.eye(3, dtype=dtype, device=self.device)
+        self._zero = torch.zeros(3, dtype=dtype, device=self.device)
         self._offset = torch.as_tensor(offset, dtype=dtype, device=self.device)
         self._limit = torch.as_tensor(limit, dtype=dtype, device=self.device)
 
     def distance(self, points_world_m: torch.Tensor) -> torch.Tensor:
-        """Signed distance at (3, M) points; returns (M,)."""
-        u = torch.addmm(self._offset, points_world_m.T, self._rows_t)  # (M, 3)
-        value = F.grid_sample(self._volume, u.view(1, 1, 1, -1, 3), mode="bilinear",
-                              padding_mode="border", align_corners=True).view(-1)
-        inside = (u.abs() <= self._limit).all(1)
+        """Signed distance at (3, M) world points; returns (M,)."""
+        return self.distance_body(points_world_m[None], self._eye, self._zero)[0]
+
+    def distance_body(self, points_body_m: torch.Tensor, world_R_body: torch.Tensor,
+                      p_body_world_m: torch.Tensor) -> torch.Tensor:
+        """Signed distance at (S, 3, M) points given in a frame posed at (R, p) in the world;
+        returns (S, M)."""
+        value, inside = self._sample(points_body_m, world_R_body, p_body_world_m, None)
         return torch.where(inside, value, torch.full_like(value, self.grid.outside_m))
+
+    def lower_bound_body(self, centres_body_m: torch.Tensor, radii_m: torch.Tensor,
+                         world_R_body: torch.Tensor, p_body_world_m: torch.Tensor
+                         ) -> torch.Tensor:
+        """Lower bound (S, M) of the distance anywhere within ``radii_m`` (S,) of the centres.
+
+        Trilinear interpolation of a 1-Lipschitz distance has per-axis slopes ≤ 1, hence is
+        √3-Lipschitz: d(x) ≥ d(c) − √3 r. Balls that leave the grid get −inf (the field jumps
+        to ``outside_m`` there, so no bound holds).
+        """
+        value, inside = self._sample(centres_body_m, world_R_body, p_body_world_m, radii_m)
+        bound = value - 3 ** 0.5 * radii_m.view(-1, 1)
+        return torch.where(inside, bound, torch.full_like(bound, -torch.inf))
+
+    def _sample(self, points: torch.Tensor, world_R_body: torch.Tensor,
+                p_body_world_m: torch.Tensor, margin_m: torch.Tensor | None
+                ) -> tuple[torch.Tensor, torch.Tensor]:
+        # u = A (R x + p) + b, one row per grid_sample coordinate, on contiguous (S, M) planes
+        a = self._rows @ world_R_body
+        b = self._rows @ p_body_world_m + self._offset
+        x, y, z = points.unbind(1)
+        planes = [a[k, 0] * x + a[k, 1] * y + a[k, 2] * z + b[k] for k in range(3)]
+        limits = [self._limit[k] if margin_m is None else
+                  (self._limit[k] - margin_m * self._scale[k]).view(-1, 1) for k in range(3)]
+        inside = (planes[0].abs() <= limits[0]) & (planes[1].abs() <= limits[1]) \
+            & (planes[2].abs() <= limits[2])
+        u = torch.stack(planes, dim=-1)
+        value = F.grid_sample(self._volume, u.view(1, 1, 1, -1, 3), mode="bilinear",
+                              padding_mode="border", align_corners=True).view(inside.shape)
+        return value, inside

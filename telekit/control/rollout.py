@@ -77,10 +77,10 @@ class ArmRollout:
                                            config.limits.max_acceleration_rad_s2,
                                            self.device, dtype),
             "smoothness": SmoothnessCost(costs.smoothness, config.mppi.dt_s),
-            "self_collision": SelfCollisionCost(costs.self_collision, model, h, self.device,
-                                                dtype),
-            "world_collision": WorldCollisionCost(costs.world_collision, model, h,
-                                                  self.device, dtype),
+            "self_collision": SelfCollisionCost(costs.self_collision, model,
+                                                self.kinematics.links, h, self.device, dtype),
+            "world_collision": WorldCollisionCost(costs.world_collision, model,
+                                                  self.kinematics.links, self.device, dtype),
             "terminal": TerminalCost(costs.terminal),
         }
         self.gripper_lower_rad = model.tree.joint(GRIPPER_JOINT).lower

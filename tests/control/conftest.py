@@ -18,7 +18,7 @@ def _threads():
     torch.manual_seed(0)
 
 
-def small_config(particles: int = 48, horizon: int = 8, **safety) -> ControllerConfig:
+def _small_config(particles: int = 48, horizon: int = 8, **safety) -> ControllerConfig:
     """A cheap controller for logic tests (the wall-time budget is off unless given)."""
     base = ControllerConfig()
     safety = {"cycle_budget_s": None} | safety
@@ -26,7 +26,19 @@ def small_config(particles: int = 48, horizon: int = 8, **safety) -> ControllerC
                         safety=dataclasses.replace(base.safety, **safety))
 
 
-def free_grid(stamp_s: float = 0.0) -> DistanceGrid:
+def _free_grid(stamp_s: float = 0.0) -> DistanceGrid:
     """A distance field with nothing in it (1 m everywhere)."""
     return DistanceGrid(sdf_m=np.ones((4, 4, 4), np.float32), origin_world_m=[-1, -1, -1],
                         voxel_size_m=1.0, stamp_s=stamp_s)
+
+
+@pytest.fixture
+def small_config():
+    """Factory of cheap controller configs: ``small_config(particles=..., **safety)``."""
+    return _small_config
+
+
+@pytest.fixture
+def free_grid():
+    """Factory of an empty distance field: ``free_grid(stamp_s=...)``."""
+    return _free_grid

@@ -13,8 +13,6 @@ from telekit.control.rollout import integrate
 from telekit.robot.interface import JointState
 from telekit.robot.model import load_robot_model
 
-from .conftest import free_grid, small_config
-
 READY = np.array([0.0, -1.83, 2.566, 0.0, -0.736, 0.0])
 
 
@@ -28,15 +26,15 @@ def _tool_body(q=READY) -> np.ndarray:
     return load_robot_model().body_T_link(q)["tool"][:3, 3]
 
 
-def _controller(**safety) -> ArmController:
+def _controller(small_config, free_grid, **safety) -> ArmController:
     controller = ArmController(small_config(**safety))
     controller.set_distance_field(free_grid())
     controller.set_reference(_tool_body() + [0.0, 0.1, 0.0], 0.0)
     return controller
 
 
-def test_step_moves_toward_reference_within_limits():
-    controller = _controller()
+def test_step_moves_toward_reference_within_limits(small_config, free_grid):
+    controller = _controller(small_config, free_grid)
     out = controller.step(_state(), 0.0)
     assert out.status == "ok" and out.reason == ""
     model = controller.model
@@ -45,8 +43,8 @@ def test_step_moves_toward_reference_within_limits():
     assert out.field_version == 0
 
 
-def test_nan_reference_holds_current_configuration():
-    controller = _controller()
+def test_nan_reference_holds_current_configuration(small_config, free_grid):
+    controller = _controller(small_config, free_grid)
     controller.set_reference(np.array([np.nan, 0.0, 0.5]), 0.0)
     q = READY + 0.01
     out = controller.step(_state(q), 0.0)
@@ -55,8 +53,8 @@ def test_nan_reference_holds_current_configuration():
     np.testing.assert_array_equal(out.velocity_rad_s, np.zeros(6))
 
 
-def test_nan_joint_state_holds_last_valid_configuration():
-    controller = _controller()
+def test_nan_joint_state_holds_last_valid_configuration(small_config, free_grid):
+    controller = _controller(small_config, free_grid)
     controller.step(_state(), 0.0)
     bad = READY.copy()
     bad[2] = np.nan
@@ -69,7 +67,7 @@ def test_nan_joint_state_holds_last_valid_configuration():
     assert nothing.status == "hold" and nothing.position_rad is None
 
 
-def test_stale_or_missing_field_holds():
+def test_stale_or_missing_field_holds(small_config, free_grid):
     controller = ArmController(small_config(max_field_age_s=1.0))
     controller.set_reference(_tool_body(), 0.0)
     out = controller.step(_state(), 0.0)
@@ -81,8 +79,8 @@ def test_stale_or_missing_field_holds():
     np.testing.assert_array_equal(out.position_rad, READY)
 
 
-def test_overrun_executes_previous_plan_shifted():
-    controller = _controller(cycle_budget_s=1e-9)
+def test_overrun_executes_previous_plan_shifted(small_config, free_grid):
+    controller = _controller(small_config, free_grid, cycle_budget_s=1e-9)
     first = controller.step(_state(), 0.0)
     assert first.status == "overrun" and "budget" in first.reason
     plan = torch.linspace(-1, 1, 6 * 8).view(6, 8).to(controller.mppi.mean.dtype)
@@ -96,8 +94,8 @@ def test_overrun_executes_previous_plan_shifted():
     torch.testing.assert_close(controller.mppi.mean[:, :-1], plan[:, 1:])
 
 
-def test_command_is_clipped_to_limits():
-    controller = _controller()
+def test_command_is_clipped_to_limits(small_config, free_grid):
+    controller = _controller(small_config, free_grid)
     model = controller.model
     q = np.clip(READY, model.joint_lower_rad, model.joint_upper_rad)
     q[3] = model.joint_upper_rad[3]
@@ -106,8 +104,8 @@ def test_command_is_clipped_to_limits():
     assert np.all(out.position_rad >= model.joint_lower_rad)
 
 
-def test_autonomous_needs_grasp_frame_and_switch_is_smooth():
-    controller = _controller()
+def test_autonomous_needs_grasp_frame_and_switch_is_smooth(small_config, free_grid):
+    controller = _controller(small_config, free_grid)
     controller.set_mode("autonomous")
     out = controller.step(_state(), 0.0)
     assert out.status == "hold" and "grasp frame" in out.reason
@@ -124,8 +122,8 @@ def test_autonomous_needs_grasp_frame_and_switch_is_smooth():
     np.testing.assert_allclose(tracked[-1], _tool_body() + [0.0, -0.6, 0.0])
 
 
-def test_potential_field_applied_in_shared_mode():
-    controller = _controller()
+def test_potential_field_applied_in_shared_mode(small_config, free_grid):
+    controller = _controller(small_config, free_grid)
     p_t = _tool_body() + [0.0, 0.1, 0.0]
     controller.set_grasp_frame(_tool_body() + [0.0, 0.3, 0.0])  # world = body here
     out = controller.step(_state(), 0.0)
@@ -134,7 +132,7 @@ def test_potential_field_applied_in_shared_mode():
 
 @pytest.mark.gpu
 @pytest.mark.skipif(not torch.cuda.is_available(), reason="needs CUDA")
-def test_cuda_matches_cpu():
+def test_cuda_matches_cpu(small_config, free_grid):
     outputs = []
     for device in ("cpu", "cuda"):
         controller = ArmController(small_config(particles=128, horizon=12), device=device)
@@ -144,7 +142,7 @@ def test_cuda_matches_cpu():
     np.testing.assert_allclose(outputs[0], outputs[1], atol=2e-3)
 
 
-def test_config_replace_is_frozen():
+def test_config_replace_is_frozen(small_config, free_grid):
     config = small_config()
     with pytest.raises(dataclasses.FrozenInstanceError):
         config.mppi.particles = 3  # type: ignore[misc]
