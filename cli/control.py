@@ -58,9 +58,11 @@ def bench_mppi_command(device: str, particles: int, horizon: int, repeats: int, 
               help="Controller YAML (default: the shipped telekit/config/control.yaml).")
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None,
               help="Write a PNG of signed distance [m] over time [s].")
+@click.option("--threads", type=int, default=2, show_default=True,
+              help="torch CPU threads (count).")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON (distances in m).")
 def eval_clearance_command(device: str, config_path: str | None, plot_path: str | None,
-                           as_json: bool) -> None:
+                           threads: int, as_json: bool) -> None:
     """The paper's collision sweep into the traffic cones (valve scene, ground-truth map)."""
     import torch
 
@@ -69,6 +71,9 @@ def eval_clearance_command(device: str, config_path: str | None, plot_path: str 
 
     if device == "cuda" and not torch.cuda.is_available():
         raise UserError("--device cuda: no CUDA device is available")
+    if threads < 1:
+        raise UserError("--threads must be ≥ 1")
+    torch.set_num_threads(threads)
     if plot_path is not None and not plot_path.lower().endswith(".png"):
         raise UserError(f"--plot {plot_path}: the plot is a PNG, give a .png path")
     result = run_clearance(load_controller_config(config_path), device=device)

@@ -10,13 +10,14 @@ __all__ = ["potential_field"]
 
 
 def potential_field(p_reference_body_m: np.ndarray, p_grasp_body_m: np.ndarray | None,
-                    config: AssistConfig = AssistConfig()) -> np.ndarray:
+                    config: AssistConfig | None = None) -> np.ndarray:
     """Eq. (pf): p_t' = p_t + k_att (p_G − p_t) if ‖p_G − p_t‖ ≤ d_a, else p_t.
 
     Attractive only; the distance is measured from the operator's reference p_t (not from the
     end-effector), so the assist engages where the operator aims. With no grasp frame
     (``p_grasp_body_m`` None) the reference passes through unchanged. Both in the body frame.
     """
+    config = config or AssistConfig()
     p_t = np.asarray(p_reference_body_m, dtype=float)
     if p_grasp_body_m is None:
         return p_t.copy()

@@ -14,7 +14,7 @@ from telekit.geometry.distance_grid import DistanceGrid
 
 @pytest.fixture(autouse=True)
 def _threads():
-    torch.set_num_threads(2)
+    torch.set_num_threads(1)  # the shared 2-core machine: one thread avoids OpenMP stalls
     torch.manual_seed(0)
 
 
