@@ -3,7 +3,7 @@
 Wires the potential field (Eq. (pf)), the shared/autonomous modes and the MPPI solver, and
 guards every cycle: a non-finite reference or joint state, a missing or stale distance field
 → hold the current configuration and say why; a solve over the wall-time budget → execute
-the previous plan shifted by one step. The joint command is always within the URDF limits.
+the previous plan shifted by one step (the late plan still warm-starts the next cycle). The joint command is always within the URDF limits.
 
 Usage::
 
@@ -178,20 +178,19 @@ class ArmController:
             gripper_rad=joint_state.gripper_open_fraction * self.rollout.gripper_lower_rad,
             world_R_body=t(self._world_T_body[:3, :3]), p_body_world_m=t(self._world_T_body[:3, 3]),
             field=self._field)
-        previous_mean, previous_std = self.mppi.mean.clone(), self.mppi.std.clone()
+        previous_plan = self.mppi.mean.clone()  # last cycle's plan, already shifted
         start = time.perf_counter()
         self.mppi.optimize()
         if self.device.type == "cuda":
             torch.cuda.synchronize(self.device)
         solve_time = time.perf_counter() - start
-        status, reason = "ok", ""
+        status, reason, executed = "ok", "", self.mppi.mean
         budget = self.config.safety.cycle_budget_s
         if budget is not None and solve_time > budget:
-            self.mppi.mean, self.mppi.std = previous_mean, previous_std
-            status = "overrun"
+            # too late for this cycle: execute the previous plan; the new one warm-starts the next
+            status, executed = "overrun", previous_plan
             reason = f"solve took {solve_time * 1e3:.1f} ms (budget {budget * 1e3:.1f} ms)"
-        q_next, qd_next = integrate(t(q0), t(qd0), self.mppi.mean[:, None, :1],
-                                    self.config.mppi.dt_s)
+        q_next, qd_next = integrate(t(q0), t(qd0), executed[:, None, :1], self.config.mppi.dt_s)
         position = q_next[:, 0, 0].cpu().double().numpy()
         velocity = qd_next[:, 0, 0].cpu().double().numpy()
         clipped = np.clip(position, self._lower, self._upper)

@@ -91,7 +91,7 @@ def test_overrun_executes_previous_plan_shifted(small_config, free_grid):
     q, _ = integrate(as_t(first.position_rad), as_t(first.velocity_rad_s), plan[:, None, :1],
                      0.02)
     np.testing.assert_allclose(out.position_rad, q[:, 0, 0].double().numpy(), atol=1e-6)
-    torch.testing.assert_close(controller.mppi.mean[:, :-1], plan[:, 1:])
+    assert not torch.allclose(controller.mppi.mean[:, :-1], plan[:, 1:])  # new plan kept
 
 
 def test_command_is_clipped_to_limits(small_config, free_grid):
