@@ -21,7 +21,7 @@ limits:
 costs:
   tracking:                 # (i)
     weight_position: 100.0
-    weight_roll: 5.0
+    weight_roll: 10.0
     weight_axis: 5.0
     approach_axis_body: [1.0, 0.0, 0.0]
     terminal_scale: 5.0

@@ -57,8 +57,8 @@ class TrackingCostConfig:
     """(i) Cartesian tracking of the tool position and the gripper roll φ."""
 
     weight_position: float = 100.0  #: per metre of tool-position error, every step
-    weight_roll: float = 5.0  #: on 1 − cos(φ − φ_ref)
-    weight_axis: float = 5.0  #: on 1 − x_tool · approach_axis (keeps the claw pointing)
+    weight_roll: float = 10.0  #: per radian of roll error (chord 2|sin(Δφ/2)|)
+    weight_axis: float = 5.0  #: per radian between x_tool and approach_axis (chord length)
     approach_axis_body: tuple[float, float, float] = (1.0, 0.0, 0.0)
     terminal_scale: float = 5.0  #: extra multiple of the tracking terms at the last step
 

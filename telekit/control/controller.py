@@ -3,7 +3,8 @@
 Wires the potential field (Eq. (pf)), the shared/autonomous modes and the MPPI solver, and
 guards every cycle: a non-finite reference or joint state, a missing or stale distance field
 → hold the current configuration and say why; a solve over the wall-time budget → execute
-the previous plan shifted by one step (the late plan still warm-starts the next cycle). The joint command is always within the URDF limits.
+the previous plan shifted by one step (the late plan still warm-starts the next cycle).
+The joint command is always within the URDF limits.
 
 Usage::
 

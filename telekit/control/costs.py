@@ -78,7 +78,11 @@ def tool_roll(body_r_tool: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
 
 
 class TrackingCost:
-    """(i) w_p‖p_tool − p_ref‖ + w_φ(1 − cos(φ − φ_ref)) + w_a(1 − x_tool·a), terminal ×s."""
+    """(i) w_p‖p_tool − p_ref‖ + w_φ·2|sin((φ − φ_ref)/2)| + w_a‖x_tool − a‖, last step ×(1+s).
+
+    φ = atan2(y_tool·z_body, z_tool·z_body) is the claw's roll about its approach axis x_tool
+    (0 with the jaws level); a is the configured approach direction (default body +x).
+    """
 
     def __init__(self, config: TrackingCostConfig, horizon: int,
                  device: torch.device, dtype: torch.dtype) -> None:
@@ -96,8 +100,10 @@ class TrackingCost:
         r_tool = s.fk.body_R_link[s.tool_index]
         position = (p_tool - s.p_target_body_m.view(3, 1)).square().sum(0).sqrt()
         cos, sin = tool_roll(r_tool)
-        roll = 1 - (cos * np.cos(s.roll_target_rad) + sin * np.sin(s.roll_target_rad))
-        axis = 1 - (r_tool[:, 0] * self._axis).sum(0)
+        # chord lengths 2|sin(Δ/2)| = sqrt(2 (1 − cos Δ)) ≈ |Δ|: linear like the position term
+        roll = (2 * (1 - cos * np.cos(s.roll_target_rad) - sin * np.sin(s.roll_target_rad))
+                ).clamp(min=0).sqrt()
+        axis = (2 * (1 - (r_tool[:, 0] * self._axis).sum(0))).clamp(min=0).sqrt()
         cost = c.weight_position * position + c.weight_roll * roll + c.weight_axis * axis
         return cost.view(s.shape) * self._step_scale
 

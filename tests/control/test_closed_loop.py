@@ -20,11 +20,16 @@ def _config() -> ControllerConfig:
     return base.replace(safety=dataclasses.replace(base.safety, cycle_budget_s=None))
 
 
-def _run(robot, controller, grid, reference_world, seconds, on_step=None):
+def _tool_roll(robot) -> float:
+    rotation = robot.world_T_link("tool")[:3, :3]  # the body is level: world z = body z
+    return float(np.arctan2(rotation[2, 1], rotation[2, 2]))
+
+
+def _run(robot, controller, grid, reference_world, seconds, on_step=None, roll=0.0):
     for _ in range(int(round(seconds / 0.02))):
         now = robot.now_s()
         controller.set_distance_field(dataclasses.replace(grid, stamp_s=now))
-        controller.set_reference_world(reference_world, 0.0)
+        controller.set_reference_world(reference_world, roll)
         out = controller.step(robot.joint_state(), now)
         assert out.status == "ok", out.reason
         robot.command_joint_positions(out.position_rad, out.velocity_rad_s)
@@ -46,10 +51,29 @@ def test_free_space_step_converges_within_limits():
             assert np.all(out.position_rad >= lower) and np.all(out.position_rad <= upper)
             assert np.all(q >= lower - 1e-3) and np.all(q <= upper + 1e-3)
 
-        _run(robot, controller, grid, target, 2.0, check)
+        _run(robot, controller, grid, target, 2.0, check, roll=0.5)
         error = np.linalg.norm(robot.world_T_link("tool")[:3, 3] - target)
         assert error <= 0.01, f"tracking error {error:.4f} m after 2 s"
+        assert abs(_tool_roll(robot) - 0.5) < 0.05
         assert not robot.contacts()
+
+
+def test_autonomous_mode_tracks_grasp_frame_without_jumps():
+    with sim_robot.SimRobot("valve") as robot:
+        grid = robot.ground_truth_distance_grid(exclude=("wheel_valve",))
+        config = _config()
+        controller = ArmController(config, robot.model, world_T_body=robot.world_T_body())
+        operator = robot.world_T_link("tool")[:3, 3]
+        grasp = operator + np.array([0.05, -0.2, 0.05])
+        commands = []
+        _run(robot, controller, grid, operator, 0.4, lambda out: commands.append(out.position_rad))
+        controller.set_grasp_frame(grasp)
+        controller.set_mode("autonomous")
+        _run(robot, controller, grid, operator, 2.0, lambda out: commands.append(out.position_rad))
+        error = np.linalg.norm(robot.world_T_link("tool")[:3, 3] - grasp)
+        assert error <= 0.01, f"autonomous error {error:.4f} m"
+        steps = np.abs(np.diff(np.array(commands), axis=0)).max(axis=0)
+        assert np.all(steps <= config.limits.max_velocity_rad_s * 0.02 + 1e-6)
 
 
 def test_reference_inside_cone_is_not_followed():
