@@ -26,8 +26,8 @@ from telekit.control.kinematics import KinematicsOutput
 from telekit.robot.model import RobotModel, urdf_collision_shapes
 
 __all__ = [
-    "RolloutState", "smoothed_penetration", "TrackingCost", "JointLimitCost", "SmoothnessCost",
-    "SelfCollisionCost", "WorldCollisionCost", "TerminalCost",
+    "RolloutState", "smoothed_penetration", "tool_roll", "link_bounding_balls", "TrackingCost",
+    "JointLimitCost", "SmoothnessCost", "SelfCollisionCost", "WorldCollisionCost", "TerminalCost",
 ]
 
 
@@ -75,6 +75,39 @@ def tool_roll(body_r_tool: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     sin, cos = body_r_tool[2, 1], body_r_tool[2, 2]
     norm = torch.sqrt(sin * sin + cos * cos).clamp(min=1e-6)
     return cos / norm, sin / norm
+
+
+def link_bounding_balls(model: RobotModel) -> tuple[list[str], list[slice], np.ndarray,
+                                                     np.ndarray]:
+    """Per sphere link: its sphere slice, and a ball (centre in the link frame, radius) that
+    contains all its buffered spheres."""
+    spheres = model.spheres
+    radii = spheres.radii_m + spheres.buffer_m
+    rows, centres, bounds = [], [], []
+    for link in spheres.links:
+        ids = [k for k, n in enumerate(spheres.link_names) if n == link]
+        c = spheres.centers_link_m[ids]
+        middle = (c.min(0) + c.max(0)) / 2
+        rows.append(slice(ids[0], ids[-1] + 1))
+        centres.append(middle)
+        bounds.append(np.max(np.linalg.norm(c - middle, axis=1) + radii[ids]))
+    return spheres.links, rows, np.array(centres), np.array(bounds)
+
+
+def _every_kth(x: torch.Tensor, n: int, h: int, k: int) -> torch.Tensor:
+    """Keep every k-th horizon step of a batch-last (..., N·H) tensor."""
+    if k == 1:
+        return x
+    return x.view(*x.shape[:-1], n, h)[..., ::k].reshape(*x.shape[:-1], -1)
+
+
+def _spread(cost: torch.Tensor, n: int, h: int, k: int) -> torch.Tensor:
+    """(N, H) cost from the (N, ⌈H/k⌉) cost of every k-th step (each stands for k steps)."""
+    if k == 1:
+        return cost
+    out = torch.zeros(n, h, dtype=cost.dtype, device=cost.device)
+    out[:, ::k] = cost * k
+    return out
 
 
 class TrackingCost:
@@ -156,29 +189,21 @@ class SelfCollisionCost:
     sphere pair of it costs exactly zero).
     """
 
-    def __init__(self, config: SelfCollisionCostConfig, model: RobotModel, links: tuple[str, ...],
-                 horizon: int, device: torch.device, dtype: torch.dtype) -> None:
+    def __init__(self, config: SelfCollisionCostConfig, model: RobotModel,
+                 links: tuple[str, ...], device: torch.device, dtype: torch.dtype) -> None:
         self.config = config
         spheres = model.spheres
         radii = spheres.radii_m + spheres.buffer_m
         as_t = lambda a: torch.as_tensor(np.asarray(a), dtype=dtype, device=device)  # noqa: E731
         self._radius = as_t(radii).view(-1, 1)
-        arm_links = spheres.links
+        arm_links, slices, centres, bounds = link_bounding_balls(model)
         self._link_fk_index = torch.as_tensor([links.index(n) for n in arm_links], device=device)
-        centres, bounds = [], []
-        for link in arm_links:
-            ids = [k for k, n in enumerate(spheres.link_names) if n == link]
-            c = spheres.centers_link_m[ids]
-            middle = (c.min(0) + c.max(0)) / 2
-            centres.append(middle)
-            bounds.append(np.max(np.linalg.norm(c - middle, axis=1) + radii[ids]))
         self._bound_centre_link = as_t(centres)  # (L, 3) in each link's frame
         self._bound_radius = as_t(bounds)  # (L,)
         self._groups = []  # (link a, link b, sphere slice a, sphere slice b, radius sums)
         pairs = {tuple(p) for p in spheres.self_collision_pairs().tolist()}
-        rows = {link: [k for k, n in enumerate(spheres.link_names) if n == link]
-                for link in arm_links}
-        ranges = {link: slice(ids[0], ids[-1] + 1) for link, ids in rows.items()}
+        ranges = dict(zip(arm_links, slices, strict=True))
+        rows = {link: list(range(r.start, r.stop)) for link, r in ranges.items()}
         for a, link_a in enumerate(arm_links):
             for b in range(a + 1, len(arm_links)):
                 link_b = arm_links[b]
@@ -251,17 +276,12 @@ class SelfCollisionCost:
     def __call__(self, s: RolloutState) -> torch.Tensor:
         n, h = s.shape
         k = self._stride
-
-        def every_kth(x: torch.Tensor) -> torch.Tensor:
-            return x.view(*x.shape[:-1], n, h)[..., ::k].reshape(*x.shape[:-1], -1)
-
         links = self._link_fk_index
-        cost = self.state_cost(every_kth(s.fk.p_spheres_body_m),
-                               every_kth(s.fk.body_R_link.index_select(0, links)),
-                               every_kth(s.fk.p_link_body_m.index_select(0, links))).view(n, -1)
-        out = torch.zeros(n, h, dtype=cost.dtype, device=cost.device)
-        out[:, ::k] = cost * k
-        return self.config.weight * out
+        cost = self.state_cost(
+            _every_kth(s.fk.p_spheres_body_m, n, h, k),
+            _every_kth(s.fk.body_R_link.index_select(0, links), n, h, k),
+            _every_kth(s.fk.p_link_body_m.index_select(0, links), n, h, k)).view(n, -1)
+        return self.config.weight * _spread(cost, n, h, k)
 
 
 class WorldCollisionCost:
@@ -280,16 +300,8 @@ class WorldCollisionCost:
         as_t = lambda a: torch.as_tensor(np.asarray(a), dtype=dtype, device=device)  # noqa: E731
         self._radius = as_t(radii).view(-1, 1)
         self._stride = config.horizon_stride
-        self._links = []  # (fk link index, sphere slice, bound centre (3,), bound radius)
-        centres, bounds = [], []
-        for link in spheres.links:
-            ids = [k for k, n in enumerate(spheres.link_names) if n == link]
-            c = spheres.centers_link_m[ids]
-            middle = (c.min(0) + c.max(0)) / 2
-            centres.append(middle)
-            bounds.append(np.max(np.linalg.norm(c - middle, axis=1) + radii[ids]))
-            self._links.append(slice(ids[0], ids[-1] + 1))
-        self._link_fk_index = torch.as_tensor([links.index(n) for n in spheres.links],
+        link_names, self._links, centres, bounds = link_bounding_balls(model)
+        self._link_fk_index = torch.as_tensor([links.index(n) for n in link_names],
                                               device=device)
         self._bound_centre_link = as_t(centres)
         self._bound_radius = as_t(bounds)
@@ -325,22 +337,13 @@ class WorldCollisionCost:
     def __call__(self, s: RolloutState) -> torch.Tensor:
         n, h = s.shape
         k = self._stride
-
-        def every_kth(x: torch.Tensor) -> torch.Tensor:
-            if k == 1:
-                return x
-            return x.view(*x.shape[:-1], n, h)[..., ::k].reshape(*x.shape[:-1], -1)
-
         links = self._link_fk_index
-        cost = self.state_cost(every_kth(s.fk.p_spheres_body_m),
-                               every_kth(s.fk.body_R_link.index_select(0, links)),
-                               every_kth(s.fk.p_link_body_m.index_select(0, links)),
-                               s.world_R_body, s.p_body_world_m, s.field).view(n, -1)
-        if k == 1:
-            return self.config.weight * cost
-        out = torch.zeros(n, h, dtype=cost.dtype, device=cost.device)
-        out[:, ::k] = cost * k
-        return self.config.weight * out
+        cost = self.state_cost(
+            _every_kth(s.fk.p_spheres_body_m, n, h, k),
+            _every_kth(s.fk.body_R_link.index_select(0, links), n, h, k),
+            _every_kth(s.fk.p_link_body_m.index_select(0, links), n, h, k),
+            s.world_R_body, s.p_body_world_m, s.field).view(n, -1)
+        return self.config.weight * _spread(cost, n, h, k)
 
 
 class TerminalCost:

@@ -78,7 +78,7 @@ class ArmRollout:
                                            self.device, dtype),
             "smoothness": SmoothnessCost(costs.smoothness, config.mppi.dt_s),
             "self_collision": SelfCollisionCost(costs.self_collision, model,
-                                                self.kinematics.links, h, self.device, dtype),
+                                                self.kinematics.links, self.device, dtype),
             "world_collision": WorldCollisionCost(costs.world_collision, model,
                                                   self.kinematics.links, self.device, dtype),
             "terminal": TerminalCost(costs.terminal),

@@ -34,7 +34,7 @@ def test_smoothed_penetration_shape():
 
 def test_self_collision_culling_is_exact_and_counts_body_boxes(setup):
     model, kin, fk = setup
-    cost = SelfCollisionCost(SelfCollisionCostConfig(), model, kin.links, 1, CPU, torch.float64)
+    cost = SelfCollisionCost(SelfCollisionCostConfig(), model, kin.links, CPU, torch.float64)
     links = cost._link_fk_index
     ours = cost.state_cost(fk.p_spheres_body_m, fk.body_R_link[links], fk.p_link_body_m[links])
     spheres = model.spheres
