@@ -191,11 +191,12 @@ class ArmController:
             # too late for this cycle: execute the previous plan; the new one warm-starts the next
             status, executed = "overrun", previous_plan
             reason = f"solve took {solve_time * 1e3:.1f} ms (budget {budget * 1e3:.1f} ms)"
-        q_next, qd_next = integrate(t(q0), t(qd0), executed[:, None, :1], self.config.mppi.dt_s)
-        position = q_next[:, 0, 0].cpu().double().numpy()
-        velocity = qd_next[:, 0, 0].cpu().double().numpy()
+        _, qd_next = integrate(t(q0), t(qd0), executed[:, None, :1], self.config.mppi.dt_s)
+        # hard bounds on the command: |q̇| ≤ v_max (so |Δq| ≤ v_max dt) and q within the limits
+        velocity = np.clip(qd_next[:, 0, 0].cpu().double().numpy(), -self._vmax, self._vmax)
+        position = q0 + self.config.mppi.dt_s * velocity
         clipped = np.clip(position, self._lower, self._upper)
-        velocity = np.where(clipped != position, 0.0, np.clip(velocity, -self._vmax, self._vmax))
+        velocity = np.where(clipped != position, 0.0, velocity)
         self.mppi.shift()
         self._last_command = (clipped, velocity)
         self._last_tracked = target
