@@ -22,6 +22,7 @@ COMMAND_MODULES = (
     "telekit.cli.operator",
     "telekit.cli.grounding",
     "telekit.cli.mapping",
+    "telekit.cli.control",
 )
 
 

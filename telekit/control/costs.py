@@ -1,0 +1,358 @@
+"""Cost terms of the arm rollout, one class per term, each with its config block.
+
+Every term maps a :class:`RolloutState` (N particles × H steps, batch-last) to an (N, H)
+cost; the rollout sums them. The four groups are the paper's (Sec. "Reactive motion
+generation"): (i) Cartesian tracking, (ii) joint limits, (iii) smoothness, (iv) self- and
+environment collision; a terminal stop term completes them (cuRobo's stop cost).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from telekit.control.config import (
+    JointLimitCostConfig,
+    SelfCollisionCostConfig,
+    SmoothnessCostConfig,
+    TerminalCostConfig,
+    TrackingCostConfig,
+    WorldCollisionCostConfig,
+)
+from telekit.control.distance import TorchGridDistance
+from telekit.control.kinematics import KinematicsOutput
+from telekit.robot.model import RobotModel, urdf_collision_shapes
+
+__all__ = [
+    "RolloutState", "smoothed_penetration", "tool_roll", "link_bounding_balls", "TrackingCost",
+    "JointLimitCost", "SmoothnessCost", "SelfCollisionCost", "WorldCollisionCost", "TerminalCost",
+]
+
+
+@dataclass(frozen=True)
+class RolloutState:
+    """Everything a cost term may read for one batch of rollouts.
+
+    Attributes:
+        q_rad, qd_rad_s, qdd_rad_s2: (6, N, H) joint positions, velocities, accelerations.
+        fk: kinematics of ``q_rad`` flattened to B = N·H (batch-last).
+        p_target_body_m: (3,) tracked tool position.
+        roll_target_rad: tracked gripper roll φ.
+        world_R_body: (3, 3), p_body_world_m: (3,) pose of the body in the world.
+        field: distance field of the environment (world frame).
+    """
+
+    q_rad: torch.Tensor
+    qd_rad_s: torch.Tensor
+    qdd_rad_s2: torch.Tensor
+    fk: KinematicsOutput
+    tool_index: int
+    p_target_body_m: torch.Tensor
+    roll_target_rad: float
+    world_R_body: torch.Tensor
+    p_body_world_m: torch.Tensor
+    field: TorchGridDistance
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return tuple(self.q_rad.shape[1:])  # type: ignore[return-value]
+
+
+def smoothed_penetration(distance_m: torch.Tensor, activation_m: float) -> torch.Tensor:
+    """cuRobo's collision cost of a signed distance d with activation η.
+
+    0 for d > η, (η − d)²/(2η) for 0 < d ≤ η, η/2 − d for d ≤ 0 (continuous, C¹).
+    """
+    eta = activation_m
+    quadratic = (eta - distance_m).clamp(min=0) ** 2 / (2 * eta)
+    return torch.where(distance_m > 0, quadratic, eta / 2 - distance_m)
+
+
+def tool_roll(body_r_tool: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """(cos φ, sin φ) of the gripper roll about its x axis: φ = atan2(y_tool·z, z_tool·z)."""
+    sin, cos = body_r_tool[2, 1], body_r_tool[2, 2]
+    norm = torch.sqrt(sin * sin + cos * cos).clamp(min=1e-6)
+    return cos / norm, sin / norm
+
+
+def link_bounding_balls(model: RobotModel) -> tuple[list[str], list[slice], np.ndarray,
+                                                     np.ndarray]:
+    """Per sphere link: its sphere slice, and a ball (centre in the link frame, radius) that
+    contains all its buffered spheres."""
+    spheres = model.spheres
+    radii = spheres.radii_m + spheres.buffer_m
+    rows, centres, bounds = [], [], []
+    for link in spheres.links:
+        ids = [k for k, n in enumerate(spheres.link_names) if n == link]
+        c = spheres.centers_link_m[ids]
+        middle = (c.min(0) + c.max(0)) / 2
+        rows.append(slice(ids[0], ids[-1] + 1))
+        centres.append(middle)
+        bounds.append(np.max(np.linalg.norm(c - middle, axis=1) + radii[ids]))
+    return spheres.links, rows, np.array(centres), np.array(bounds)
+
+
+def _every_kth(x: torch.Tensor, n: int, h: int, k: int) -> torch.Tensor:
+    """Keep every k-th horizon step of a batch-last (..., N·H) tensor."""
+    if k == 1:
+        return x
+    return x.view(*x.shape[:-1], n, h)[..., ::k].reshape(*x.shape[:-1], -1)
+
+
+def _spread(cost: torch.Tensor, n: int, h: int, k: int) -> torch.Tensor:
+    """(N, H) cost from the (N, ⌈H/k⌉) cost of every k-th step (each stands for k steps)."""
+    if k == 1:
+        return cost
+    out = torch.zeros(n, h, dtype=cost.dtype, device=cost.device)
+    out[:, ::k] = cost * k
+    return out
+
+
+class TrackingCost:
+    """(i) w_p‖p_tool − p_ref‖ + w_φ·2|sin((φ − φ_ref)/2)| + w_a‖x_tool − a‖, last step ×(1+s).
+
+    φ = atan2(y_tool·z_body, z_tool·z_body) is the claw's roll about its approach axis x_tool
+    (0 with the jaws level); a is the configured approach direction (default body +x).
+    """
+
+    def __init__(self, config: TrackingCostConfig, horizon: int,
+                 device: torch.device, dtype: torch.dtype) -> None:
+        self.config = config
+        scale = torch.ones(horizon, dtype=dtype, device=device)
+        scale[-1] += config.terminal_scale
+        self._step_scale = scale
+        axis = np.asarray(config.approach_axis_body, dtype=float)
+        self._axis = torch.as_tensor(axis / np.linalg.norm(axis), dtype=dtype,
+                                     device=device).view(3, 1)
+
+    def __call__(self, s: RolloutState) -> torch.Tensor:
+        c = self.config
+        p_tool = s.fk.p_link_body_m[s.tool_index]
+        r_tool = s.fk.body_R_link[s.tool_index]
+        position = (p_tool - s.p_target_body_m.view(3, 1)).square().sum(0).sqrt()
+        cos, sin = tool_roll(r_tool)
+        # chord lengths 2|sin(Δ/2)| = sqrt(2 (1 − cos Δ)) ≈ |Δ|: linear like the position term
+        roll = (2 * (1 - cos * np.cos(s.roll_target_rad) - sin * np.sin(s.roll_target_rad))
+                ).clamp(min=0).sqrt()
+        axis = (2 * (1 - (r_tool[:, 0] * self._axis).sum(0))).clamp(min=0).sqrt()
+        cost = c.weight_position * position + c.weight_roll * roll + c.weight_axis * axis
+        return cost.view(s.shape) * self._step_scale
+
+
+class JointLimitCost:
+    """(ii) Linear penalty beyond (limit − margin) for position, velocity and acceleration."""
+
+    def __init__(self, config: JointLimitCostConfig, lower_rad: np.ndarray,
+                 upper_rad: np.ndarray, max_velocity_rad_s: np.ndarray,
+                 max_acceleration_rad_s2: float, device: torch.device,
+                 dtype: torch.dtype) -> None:
+        self.config = config
+        as_col = lambda a: torch.as_tensor(np.asarray(a), dtype=dtype, device=device).view(-1, 1, 1)  # noqa: E731
+        self._lower = as_col(lower_rad + config.position_margin_rad)
+        self._upper = as_col(upper_rad - config.position_margin_rad)
+        self._velocity = as_col(max_velocity_rad_s - config.velocity_margin_rad_s)
+        self._acceleration = max_acceleration_rad_s2 - config.acceleration_margin_rad_s2
+
+    def __call__(self, s: RolloutState) -> torch.Tensor:
+        position = (s.q_rad - self._upper).clamp(min=0) + (self._lower - s.q_rad).clamp(min=0)
+        velocity = (s.qd_rad_s.abs() - self._velocity).clamp(min=0)
+        acceleration = (s.qdd_rad_s2.abs() - self._acceleration).clamp(min=0)
+        return self.config.weight * (position + velocity + 0.1 * acceleration).sum(0)
+
+
+class SmoothnessCost:
+    """(iii) w_a‖q̈‖² + w_j‖(q̈_k − q̈_{k−1})/dt‖²."""
+
+    def __init__(self, config: SmoothnessCostConfig, dt_s: float) -> None:
+        self.config = config
+        self.dt_s = dt_s
+
+    def __call__(self, s: RolloutState) -> torch.Tensor:
+        acceleration = s.qdd_rad_s2.square().sum(0)
+        jerk = torch.zeros_like(acceleration)
+        jerk[:, 1:] = ((s.qdd_rad_s2[..., 1:] - s.qdd_rad_s2[..., :-1]) / self.dt_s).square().sum(0)
+        return self.config.weight_acceleration * acceleration + self.config.weight_jerk * jerk
+
+
+class SelfCollisionCost:
+    """(iv-a) Smoothed penetration of checked sphere pairs and of arm spheres in body boxes.
+
+    Sphere radii include the model's buffer. Body boxes come from the URDF's collision
+    geometry of the root link (``urdf_collision_shapes``); links listed in the sphere file's
+    ``body_boxes_ignore`` (those mounted on the body) are not checked against them.
+
+    Exact culling keeps it cheap: every link gets a bounding sphere around its collision
+    spheres, and a link pair (or link–body pair) is only expanded into its sphere pairs for the
+    states where the bounding spheres are closer than the activation distance (elsewhere every
+    sphere pair of it costs exactly zero).
+    """
+
+    def __init__(self, config: SelfCollisionCostConfig, model: RobotModel,
+                 links: tuple[str, ...], device: torch.device, dtype: torch.dtype) -> None:
+        self.config = config
+        spheres = model.spheres
+        radii = spheres.radii_m + spheres.buffer_m
+        as_t = lambda a: torch.as_tensor(np.asarray(a), dtype=dtype, device=device)  # noqa: E731
+        self._radius = as_t(radii).view(-1, 1)
+        arm_links, slices, centres, bounds = link_bounding_balls(model)
+        self._link_fk_index = torch.as_tensor([links.index(n) for n in arm_links], device=device)
+        self._bound_centre_link = as_t(centres)  # (L, 3) in each link's frame
+        self._bound_radius = as_t(bounds)  # (L,)
+        self._groups = []  # (link a, link b, sphere slice a, sphere slice b, radius sums)
+        pairs = {tuple(p) for p in spheres.self_collision_pairs().tolist()}
+        ranges = dict(zip(arm_links, slices, strict=True))
+        rows = {link: list(range(r.start, r.stop)) for link, r in ranges.items()}
+        for a, link_a in enumerate(arm_links):
+            for b in range(a + 1, len(arm_links)):
+                link_b = arm_links[b]
+                checked = {(i, j) in pairs for i in rows[link_a] for j in rows[link_b]}
+                if checked != {False}:
+                    if checked != {True}:
+                        raise ValueError(f"sphere pairs of {link_a}/{link_b} are partly ignored")
+                    radius = radii[rows[link_a]][:, None] + radii[rows[link_b]][None, :]
+                    self._groups.append((a, b, ranges[link_a], ranges[link_b],
+                                         as_t(radius)[..., None]))
+        boxes = [(size, pose) for kind, size, pose in
+                 urdf_collision_shapes(model.urdf_path).get(model.tree.root, []) if kind == "box"]
+        self._box_r = as_t([p[:3, :3] for _, p in boxes])  # (K, 3, 3) body_R_box
+        self._box_p_local = as_t([p[:3, :3].T @ p[:3, 3] for _, p in boxes]).view(-1, 3, 1)
+        self._box_half = as_t([s for s, _ in boxes]).view(-1, 3, 1) / 2
+        self._body_links = []  # (link, its sphere slice)
+        for a, link in enumerate(arm_links):
+            if link not in spheres.body_ignore_links and boxes:
+                self._body_links.append((a, ranges[link]))
+        self._stride = config.horizon_stride
+
+    def _box_distance(self, p_body_m: torch.Tensor) -> torch.Tensor:
+        """(K, M) signed distance of (3, M) points to each body box."""
+        local = torch.einsum("kji,jm->kim", self._box_r, p_body_m) - self._box_p_local
+        q = local.abs() - self._box_half
+        inner = torch.maximum(torch.maximum(q[:, 0], q[:, 1]), q[:, 2]).clamp(max=0)
+        return q.clamp(min=0).square().sum(1).sqrt() + inner
+
+    def state_cost(self, p: torch.Tensor, body_r_link: torch.Tensor, p_link: torch.Tensor
+                   ) -> torch.Tensor:
+        """(M,) unweighted cost of M states: spheres (S, 3, M), and the arm links' poses
+        (L, 3, 3, M), (L, 3, M) in the model's sphere-link order."""
+        eta = self.config.activation_m
+        centre = p_link + (body_r_link * self._bound_centre_link[:, None, :, None]).sum(2)
+        cost = torch.zeros(p.shape[-1], dtype=p.dtype, device=p.device)
+        for a, b, rows_a, rows_b, radius in self._groups:
+            bound = (centre[a] - centre[b]).square().sum(0).sqrt()
+            near = self._near(bound - self._bound_radius[a] - self._bound_radius[b] < eta)
+            if near is None or near.numel():
+                pa, pb = self._take(p[rows_a], near), self._take(p[rows_b], near)
+                d = (pa[:, None] - pb[None]).square().sum(2).sqrt() - radius
+                self._add(cost, near, smoothed_penetration(d, eta).sum((0, 1)))
+        for a, rows in self._body_links:
+            bound = self._box_distance(centre[a]).min(0).values - self._bound_radius[a]
+            near = self._near(bound < eta)
+            if near is None or near.numel():
+                pn = self._take(p[rows], near)  # (n, 3, m)
+                d = self._box_distance(pn.transpose(0, 1).reshape(3, -1)).view(
+                    -1, pn.shape[0], pn.shape[2]) - self._radius[rows].view(1, -1, 1)
+                self._add(cost, near, smoothed_penetration(d, eta).sum((0, 1)))
+        return cost
+
+    @staticmethod
+    def _near(mask: torch.Tensor) -> torch.Tensor | None:
+        """Indices of the states to expand; None when most are (then all are expanded)."""
+        near = mask.nonzero()[:, 0]
+        return None if near.numel() > mask.shape[0] // 2 else near
+
+    @staticmethod
+    def _take(x: torch.Tensor, near: torch.Tensor | None) -> torch.Tensor:
+        return x if near is None else x.index_select(-1, near)
+
+    @staticmethod
+    def _add(cost: torch.Tensor, near: torch.Tensor | None, value: torch.Tensor) -> None:
+        if near is None:
+            cost += value
+        else:
+            cost.index_add_(0, near, value)
+
+    def __call__(self, s: RolloutState) -> torch.Tensor:
+        n, h = s.shape
+        k = self._stride
+        links = self._link_fk_index
+        cost = self.state_cost(
+            _every_kth(s.fk.p_spheres_body_m, n, h, k),
+            _every_kth(s.fk.body_R_link.index_select(0, links), n, h, k),
+            _every_kth(s.fk.p_link_body_m.index_select(0, links), n, h, k)).view(n, -1)
+        return self.config.weight * _spread(cost, n, h, k)
+
+
+class WorldCollisionCost:
+    """(iv-b) Σ_spheres smoothed_penetration(ESDF(c) − r − buffer) against the distance field.
+
+    Exact culling: each link's bounding ball is queried first; a link whose ball is provably
+    farther than the activation distance (``TorchGridDistance.lower_bound_body``) costs zero
+    and its spheres are not queried for that state.
+    """
+
+    def __init__(self, config: WorldCollisionCostConfig, model: RobotModel,
+                 links: tuple[str, ...], device: torch.device, dtype: torch.dtype) -> None:
+        self.config = config
+        spheres = model.spheres
+        radii = spheres.radii_m + spheres.buffer_m
+        as_t = lambda a: torch.as_tensor(np.asarray(a), dtype=dtype, device=device)  # noqa: E731
+        self._radius = as_t(radii).view(-1, 1)
+        self._stride = config.horizon_stride
+        link_names, self._links, centres, bounds = link_bounding_balls(model)
+        self._link_fk_index = torch.as_tensor([links.index(n) for n in link_names],
+                                              device=device)
+        self._bound_centre_link = as_t(centres)
+        self._bound_radius = as_t(bounds)
+
+    def distances(self, p_spheres_body_m: torch.Tensor, world_R_body: torch.Tensor,
+                  p_body_world_m: torch.Tensor, field: TorchGridDistance) -> torch.Tensor:
+        """(S, M) signed distance of every sphere surface (centres (S, 3, M)) to the world."""
+        return field.distance_body(p_spheres_body_m, world_R_body, p_body_world_m) - self._radius
+
+    def state_cost(self, p: torch.Tensor, body_r_link: torch.Tensor, p_link: torch.Tensor,
+                   world_R_body: torch.Tensor, p_body_world_m: torch.Tensor,
+                   field: TorchGridDistance) -> torch.Tensor:
+        """(M,) unweighted cost of M states (spheres (S, 3, M), sphere links' poses)."""
+        eta = self.config.activation_m
+        centre = p_link + (body_r_link * self._bound_centre_link[:, None, :, None]).sum(2)
+        bound = field.lower_bound_body(centre, self._bound_radius, world_R_body, p_body_world_m)
+        near_mask = bound < eta  # (L, M)
+        cost = torch.zeros(p.shape[-1], dtype=p.dtype, device=p.device)
+        for a, rows in enumerate(self._links):
+            near = near_mask[a].nonzero()[:, 0]
+            if near.numel() == 0:
+                continue
+            everything = near.numel() > near_mask.shape[1] // 2
+            pn = p[rows] if everything else p[rows].index_select(-1, near)
+            d = field.distance_body(pn, world_R_body, p_body_world_m) - self._radius[rows]
+            value = smoothed_penetration(d, eta).sum(0)
+            if everything:
+                cost += value * near_mask[a]
+            else:
+                cost.index_add_(0, near, value)
+        return cost
+
+    def __call__(self, s: RolloutState) -> torch.Tensor:
+        n, h = s.shape
+        k = self._stride
+        links = self._link_fk_index
+        cost = self.state_cost(
+            _every_kth(s.fk.p_spheres_body_m, n, h, k),
+            _every_kth(s.fk.body_R_link.index_select(0, links), n, h, k),
+            _every_kth(s.fk.p_link_body_m.index_select(0, links), n, h, k),
+            s.world_R_body, s.p_body_world_m, s.field).view(n, -1)
+        return self.config.weight * _spread(cost, n, h, k)
+
+
+class TerminalCost:
+    """Stop cost: w‖q̇_H‖² at the last step, so every plan can come to rest."""
+
+    def __init__(self, config: TerminalCostConfig) -> None:
+        self.config = config
+
+    def __call__(self, s: RolloutState) -> torch.Tensor:
+        cost = torch.zeros(s.shape, dtype=s.q_rad.dtype, device=s.q_rad.device)
+        cost[:, -1] = self.config.weight_velocity * s.qd_rad_s[..., -1].square().sum(0)
+        return cost
