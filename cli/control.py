@@ -3,12 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
-
-# OpenMP threads that spin while waiting starve each other on shared or busy cores (measured:
-# a 2-thread MPPI step 834 ms spinning vs 37 ms passive on this 2-core machine). Takes effect
-# only if torch has not been imported yet; the CLI entry point imports torch lazily.
-os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 import click
 from rich.console import Console

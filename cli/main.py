@@ -9,10 +9,15 @@ top-level command or the name of a group below (``"sim"``, ``"bench"``, ``"eval"
 from __future__ import annotations
 
 import importlib
+import os
 
-import click
+# On small, shared machines torch's OpenMP workers spin while waiting and starve the main thread
+# (docs/control.md); passive waiting must be set before torch is first imported.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
-from telekit.errors import UserError
+import click  # noqa: E402
+
+from telekit.errors import UserError  # noqa: E402
 
 __all__ = ["main", "cli"]
 

@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
-import random
+import os
 
-import numpy as np
-import pytest
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")  # before torch is imported (docs/control.md)
+
+import random  # noqa: E402
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
 
 
 @pytest.fixture(autouse=True)
