@@ -19,6 +19,7 @@ __all__ = ["main", "cli"]
 COMMAND_MODULES = (
     "telekit.cli.sim",
     "telekit.cli.spot",
+    "telekit.cli.operator",
 )
 
 
