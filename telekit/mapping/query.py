@@ -1,0 +1,114 @@
+"""Batched, constant-time distance queries on a :class:`DistanceGrid`, in torch.
+
+The controller's collision cost calls this for every collision sphere of every particle and
+horizon step. Move a snapshot to the device once (``from_grid``), then query as often as needed::
+
+    field = TorchDistanceField.from_grid(grid, device="cuda", dtype=torch.float32)
+    d = field.distance(points)                     # (N,) metres, positive in free space
+    d, grad = field.distance_and_gradient(points)  # (N,), (N, 3) ∂d/∂p (unit-less)
+
+The value is the trilinear interpolation of the voxel-centre samples; the gradient is the exact
+derivative of that interpolant (continuous in value, piecewise across voxel faces). Points
+outside the grid's sample box read ``outside_m`` (outside = free) with a zero gradient.
+``distance`` is also differentiable with autograd w.r.t. ``points``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from telekit.geometry.distance_grid import DistanceGrid
+
+__all__ = ["TorchDistanceField"]
+
+
+@dataclass(frozen=True)
+class TorchDistanceField:
+    """A DistanceGrid on a torch device.
+
+    Attributes:
+        sdf_m: (X, Y, Z) signed distance at voxel centres.
+        origin_world_m: (3,) world position of the centre of voxel [0, 0, 0].
+        voxel_size_m: voxel edge in metres.
+        outside_m: value returned outside the grid.
+        version: the snapshot's version (compare to know when to re-upload).
+        stamp_s: the snapshot's time stamp.
+    """
+
+    sdf_m: torch.Tensor
+    origin_world_m: torch.Tensor
+    voxel_size_m: float
+    outside_m: float
+    version: int = 0
+    stamp_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        # Corner-packed copy: row c holds the 8 samples of cell c (x slowest, then y, z), so a
+        # query gathers one contiguous row instead of 8 scattered values. 8× the grid's memory.
+        shape = self.sdf_m.shape
+        device = self.sdf_m.device
+        lower = [torch.arange(max(n - 1, 1), device=device) for n in shape]
+        upper = [torch.clamp(i + 1, max=n - 1) for i, n in zip(lower, shape, strict=True)]
+        corners = []
+        for ix in (lower[0], upper[0]):
+            for iy in (lower[1], upper[1]):
+                for iz in (lower[2], upper[2]):
+                    corners.append(self.sdf_m[ix][:, iy][:, :, iz])
+        cells = [max(n - 1, 1) for n in shape]
+        object.__setattr__(self, "_packed", torch.stack(corners, dim=-1).reshape(-1, 8))
+        object.__setattr__(self, "_cell_strides",
+                           torch.tensor([cells[1] * cells[2], cells[2], 1], device=device))
+        object.__setattr__(self, "_upper", torch.tensor([n - 1 for n in shape], device=device,
+                                                        dtype=self.sdf_m.dtype))
+        object.__setattr__(self, "_upper_cell", torch.tensor([c - 1 for c in cells],
+                                                             device=device, dtype=self.sdf_m.dtype))
+
+    @classmethod
+    def from_grid(cls, grid: DistanceGrid, device: torch.device | str = "cpu",
+                  dtype: torch.dtype = torch.float32) -> TorchDistanceField:
+        """Copy ``grid`` to ``device`` once; queries then run there without host transfers."""
+        return cls(sdf_m=torch.from_numpy(grid.sdf_m.copy()).to(device=device, dtype=dtype),
+                   origin_world_m=torch.tensor(np.asarray(grid.origin_world_m), device=device,
+                                                   dtype=dtype),
+                   voxel_size_m=float(grid.voxel_size_m), outside_m=float(grid.outside_m),
+                   version=grid.version, stamp_s=grid.stamp_s)
+
+    def distance(self, points_world_m: torch.Tensor) -> torch.Tensor:
+        """Trilinear signed distance (...,) at (..., 3) world points."""
+        corners, t, inside, batch = self._cells(points_world_m)
+        cx = torch.lerp(corners[:, 0], corners[:, 1], t[:, 0:1]).view(-1, 2, 2)   # over x
+        cxy = torch.lerp(cx[:, 0], cx[:, 1], t[:, 1:2])                            # over y
+        d = torch.lerp(cxy[:, 0], cxy[:, 1], t[:, 2])                              # over z
+        return torch.where(inside, d, self.outside_m).reshape(batch)
+
+    def distance_and_gradient(self, points_world_m: torch.Tensor
+                              ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Signed distance (...,) and its gradient (..., 3) w.r.t. the world points."""
+        corners, t, inside, batch = self._cells(points_world_m)
+        tx, ty, tz = t[:, 0:1], t[:, 1:2], t[:, 2:3]
+        cx = torch.lerp(corners[:, 0], corners[:, 1], tx).view(-1, 2, 2)           # (N, y, z)
+        dcx_dx = (corners[:, 1] - corners[:, 0]).view(-1, 2, 2)
+        cxy = torch.lerp(cx[:, 0], cx[:, 1], ty)                                   # (N, z)
+        pairs = torch.stack([torch.lerp(dcx_dx[:, 0], dcx_dx[:, 1], ty),           # ∂/∂x
+                             cx[:, 1] - cx[:, 0],                                  # ∂/∂y
+                             cxy], dim=1)                                          # (N, 3, z)
+        along_z = torch.lerp(pairs[..., 0], pairs[..., 1], tz)                     # (N, 3)
+        d = torch.where(inside, along_z[:, 2], self.outside_m).reshape(batch)
+        grad = torch.cat([along_z[:, :2], (cxy[:, 1:2] - cxy[:, 0:1])], dim=1) / self.voxel_size_m
+        grad = torch.where(inside[:, None], grad, 0.0).reshape(*batch, 3)
+        return d, grad
+
+    def _cells(self, points_world_m: torch.Tensor
+               ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Size]:
+        """Corner rows (N, 2, 4), offsets in the cell (N, 3), inside mask (N,), batch shape."""
+        points = torch.as_tensor(points_world_m, device=self.sdf_m.device, dtype=self.sdf_m.dtype)
+        batch = points.shape[:-1]
+        g = (points.reshape(-1, 3) - self.origin_world_m) / self.voxel_size_m
+        inside = ((g >= -1e-6) & (g <= self._upper + 1e-6)).all(dim=-1)  # round-off at faces
+        i0 = torch.minimum(torch.floor(g).detach().clamp(min=0), self._upper_cell)
+        t = torch.clamp(g - i0, 0.0, 1.0)
+        cell = (i0.long() * self._cell_strides).sum(dim=-1)
+        return self._packed.index_select(0, cell).view(-1, 2, 4), t, inside, batch
