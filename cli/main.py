@@ -21,6 +21,7 @@ COMMAND_MODULES = (
     "telekit.cli.spot",
     "telekit.cli.operator",
     "telekit.cli.mapping",
+    "telekit.cli.grounding",
 )
 
 
