@@ -20,6 +20,8 @@ COMMAND_MODULES = (
     "telekit.cli.sim",
     "telekit.cli.spot",
     "telekit.cli.operator",
+    "telekit.cli.mapping",
+    "telekit.cli.grounding",
 )
 
 

@@ -1,0 +1,208 @@
+"""One simulated teleoperation trial: a scene, a virtual operator, the full pipeline, a task.
+
+Conditions are the paper's ablations: ``teleop`` (no collision costs, no potential field),
+``teleop+C``, ``teleop+PF``, ``full`` (C + PF) and ``autonomous`` (C, the autonomous grasp on
+{G}, the operator finishes the task). A trial's outcome comes from the task monitor (physics),
+and every random source is seeded from the trial seed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from telekit.control.config import load_controller_config
+from telekit.control.controller import ArmController
+from telekit.eval.virtual_operator import OperatorView, VirtualOperator, VirtualOperatorConfig
+from telekit.geometry.transforms import invert_transform, transform_points
+from telekit.grounding.detection import GROUNDERS
+from telekit.grounding.pipeline import GroundingPipeline
+from telekit.grounding.trackers import TRACKERS
+from telekit.mapping.config import MapperConfig
+from telekit.mapping.mapper import Mapper
+from telekit.operator.command import robot_arm_geometry
+from telekit.operator.frames import OperatorFrame
+from telekit.operator.synthetic import SyntheticOperator
+from telekit.operator.tracker import OperatorTracker
+from telekit.robot.interface import CAMERA_NAMES
+from telekit.sim.sim_robot import SimConfig, SimRobot
+from telekit.sim.tasks import TASKS, TaskMonitor
+from telekit.teleop import TeleopConfig, TeleopLog, TeleopLoop
+
+__all__ = ["CONDITIONS", "TrialSpec", "TrialResult", "run_trial"]
+
+#: condition → (collision costs on, potential field on, autonomous grasp)
+CONDITIONS = {
+    "teleop": (False, False, False),
+    "teleop+C": (True, False, False),
+    "teleop+PF": (False, True, False),
+    "full": (True, True, False),
+    "autonomous": (True, True, True),
+}
+
+
+@dataclass(frozen=True)
+class TrialSpec:
+    """What to run.
+
+    Attributes:
+        task: "valve" or "pick".
+        condition: one of ``CONDITIONS``.
+        seed: seeds the scene jitter, the operator's perception errors and all sensor noise.
+        duration_s: time limit (simulated).
+        map_source: "live" (TSDF/ESDF from the robot cameras) or "truth" (exact scene SDF).
+        operator: the virtual operator's parameters.
+        pixel_noise_px / depth_noise_m: landmark pixel noise and operator-camera depth noise.
+        jitter: per-trial scene pose jitter.
+    """
+
+    task: str = "valve"
+    condition: str = "full"
+    seed: int = 0
+    duration_s: float = 60.0
+    map_source: str = "live"
+    operator: VirtualOperatorConfig = VirtualOperatorConfig()
+    pixel_noise_px: float = 1.5
+    depth_noise_m: float = 0.01
+    jitter: bool = True
+
+
+@dataclass(frozen=True)
+class TrialResult:
+    """Outcome and measurements of one trial (JSON-ready except ``log``)."""
+
+    spec: TrialSpec
+    success: bool
+    outcome: str
+    detail: str
+    contacts: list[str]
+    sim_time_s: float
+    wall_time_s: float
+    grasp_error_m: float | None
+    min_clearance_m: float | None
+    solve_ms_median: float
+    solve_ms_p95: float
+    holds: dict[str, int]
+    events: list[tuple[float, str]]
+    log: TeleopLog
+
+    def summary(self) -> dict:
+        return {
+            "task": self.spec.task, "condition": self.spec.condition, "seed": self.spec.seed,
+            "success": self.success, "outcome": self.outcome, "detail": self.detail,
+            "contacts": self.contacts, "sim_time_s": round(self.sim_time_s, 3),
+            "wall_time_s": round(self.wall_time_s, 3),
+            "real_time_factor": round(self.sim_time_s / max(self.wall_time_s, 1e-9), 3),
+            "grasp_error_m": None if self.grasp_error_m is None else round(self.grasp_error_m, 4),
+            "min_clearance_m": None if self.min_clearance_m is None
+            else round(self.min_clearance_m, 4),
+            "controller_ms": {"median": round(self.solve_ms_median, 3),
+                              "p95": round(self.solve_ms_p95, 3)},
+            "holds": self.holds, "events": [[round(t, 2), e] for t, e in self.events],
+        }
+
+
+class _VirtualOperatorSource:
+    """The virtual operator watching the simulated robot, rendered by the synthetic source."""
+
+    def __init__(self, robot: SimRobot, task: str, style: str, spec: TrialSpec) -> None:
+        self.robot = robot
+        self.person = VirtualOperator(task, style, spec.operator, seed=spec.seed)
+        self.camera = SyntheticOperator(depth_noise_std_m=spec.depth_noise_m,
+                                        pixel_noise_px=spec.pixel_noise_px, seed=spec.seed)
+        self.camera.set_body_pose((2.5, 0.0), 0.0)
+        self.geometry = robot_arm_geometry()
+        self._scale = self.geometry.reach_m / self.camera.body.arm_length_m
+        self.task = TASKS.make(task)
+        target = robot.scene_body(self.task.target)
+        self._target_id = target.info.object_id
+        zone = robot.scene.zones.get("place")
+        self._place_world = None if zone is None else np.array(zone.center_m) + \
+            [0.0, 0.0, zone.size_m[2] / 2 - 0.05]
+        self.last_pose = None
+
+    def _to_body(self, points_world: np.ndarray) -> np.ndarray:
+        return transform_points(invert_transform(self.robot.world_T_body()), points_world)
+
+    def __call__(self, now_s: float) -> OperatorFrame:
+        catalog = self.robot.catalog
+        view = OperatorView(
+            now_s=now_s, tool_body_m=self._to_body(self.robot.world_T_link("tool")[:3, 3]),
+            holding=self.robot.held_object == self.task.target,
+            target_body_m=self._to_body(catalog.affordance_points_world_m(self._target_id)[0]),
+            target_centre_body_m=self._to_body(catalog.object_position_world_m(self._target_id)),
+            place_body_m=None if self._place_world is None else self._to_body(self._place_world))
+        pose = self.person.update(view)
+        self.last_pose = pose
+        wrist = (pose.hand_body_m - self.geometry.shoulder_body_m) / self._scale
+        self.camera.set_right_wrist(tuple(wrist))
+        self.camera.set_hand(pose.gesture, roll_rad=pose.roll_rad)
+        return self.camera.render(now_s)
+
+
+def _controller(collision: bool, assist: bool, robot: SimRobot) -> ArmController:
+    config = load_controller_config()
+    costs = config.costs
+    if not collision:
+        costs = dataclasses.replace(
+            costs, self_collision=dataclasses.replace(costs.self_collision, weight=0.0),
+            world_collision=dataclasses.replace(costs.world_collision, weight=0.0))
+    safety = dataclasses.replace(config.safety, cycle_budget_s=float("inf"))  # deterministic
+    assist_cfg = config.assist if assist else dataclasses.replace(config.assist, k_att=0.0)
+    config = dataclasses.replace(config, costs=costs, safety=safety, assist=assist_cfg)
+    return ArmController(config, model=robot.model, world_T_body=robot.world_T_body())
+
+
+def run_trial(spec: TrialSpec, robot: SimRobot | None = None) -> TrialResult:
+    """Run one trial headless; returns its outcome and measurements."""
+    if spec.condition not in CONDITIONS:
+        raise ValueError(f"unknown condition {spec.condition!r}; valid: {sorted(CONDITIONS)}")
+    collision, assist, autonomous = CONDITIONS[spec.condition]
+    task = TASKS.make(spec.task)
+    wall_start = time.perf_counter()
+    own_robot = robot is None
+    robot = robot or SimRobot(task.scene, SimConfig(jitter_seed=spec.seed if spec.jitter else None,
+                                                    noise_seed=spec.seed))
+    try:
+        operator = _VirtualOperatorSource(robot, spec.task, "autonomous" if autonomous
+                                          else "shared", spec)
+        monitor = TaskMonitor(robot, task)
+        grounding = GroundingPipeline(GROUNDERS.make("sim", robot.catalog),
+                                      {c: TRACKERS.make("sim", c) for c in CAMERA_NAMES})
+        mapper = fixed = None
+        if spec.map_source == "live":
+            mapper = Mapper(MapperConfig())
+        else:
+            fixed = robot.ground_truth_distance_grid(exclude=(task.target,))
+        loop = TeleopLoop(robot, operator, OperatorTracker(), _controller(collision, assist, robot),
+                          TeleopConfig(prompt=task.prompt), advance=robot.step,
+                          world_T_tool=lambda: robot.world_T_link("tool"), mapper=mapper,
+                          fixed_field=fixed, grounding=grounding,
+                          on_cycle=lambda record: monitor.update().outcome is not None)
+        log = loop.run(spec.duration_s)
+        status = monitor.status
+        outcome = status.outcome or "timeout"
+        true_grasp = robot.catalog.affordance_points_world_m(
+            robot.scene_body(task.target).info.object_id)
+        grasp_error = None
+        grasps = [c.grasp_world_m for c in log.cycles if c.grasp_world_m is not None]
+        if grasps and len(true_grasp):
+            grasp_error = float(np.min(np.linalg.norm(true_grasp - grasps[0], axis=1)))
+        truth = robot.ground_truth_distance_grid(exclude=(task.target,))
+        clearance = truth.query(np.array([c.p_tool_world_m for c in log.cycles])) \
+            if log.cycles else None
+        solve = np.array([c.solve_ms for c in log.cycles if c.status != "hold"] or [0.0])
+        return TrialResult(
+            spec=spec, success=outcome == "success", outcome=outcome,
+            detail=status.detail or "time limit reached", contacts=status.contacts,
+            sim_time_s=robot.now_s(), wall_time_s=time.perf_counter() - wall_start,
+            grasp_error_m=grasp_error,
+            min_clearance_m=None if clearance is None else float(np.min(clearance)),
+            solve_ms_median=float(np.median(solve)), solve_ms_p95=float(np.percentile(solve, 95)),
+            holds=dict(log.holds), events=list(log.events), log=log)
+    finally:
+        if own_robot:
+            robot.close()

@@ -1,0 +1,286 @@
+"""The teleoperation loop: operator → tracking → modes/gestures → grounding + masks → mapping →
+potential field → MPPI → Robot, on one time-triggered schedule.
+
+Rates: control 50 Hz, operator frames 30 Hz, perception (robot cameras → grounding/masks →
+mapping, ESDF publish) 2 Hz, grounding on demand with its latency. In simulation the clock is
+the simulator's (deterministic, seeded, faster than real time headless); on a robot it is wall
+time. The loop only sees the :class:`~telekit.robot.interface.Robot` interface; simulation-only
+parts (the virtual operator's view, the task monitor) come in through optional hooks.
+
+Safety holds, each logged with its reason: no operator for more than ``operator_timeout_s``
+(the arm holds its configuration), a stale map (the controller holds), grounding failure
+(assistance off, the operator keeps control), controller overrun (the previous plan shifted).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from telekit.control.controller import ArmController, ControlOutput
+from telekit.geometry.camera import project_points
+from telekit.geometry.distance_grid import DistanceGrid
+from telekit.geometry.transforms import invert_transform, transform_points
+from telekit.grounding.pipeline import GroundingPipeline, GroundingStatus
+from telekit.mapping.mapper import Mapper
+from telekit.operator.frames import OperatorFrame
+from telekit.operator.tracker import OperatorTracker, TrackResult
+from telekit.robot.interface import CAMERA_NAMES, CameraFrame, Robot
+from telekit.scheduler import Scheduler, StageRate
+
+__all__ = ["TeleopConfig", "TeleopLoop", "CycleRecord", "TeleopLog"]
+
+LOG = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class TeleopConfig:
+    """Rates (Hz) and safety limits (s) of the loop.
+
+    Attributes:
+        control_hz: MPPI cycle rate (paper: 50 Hz).
+        operator_hz: operator camera frame rate.
+        perception_hz: robot cameras → masks → map integration and ESDF publish (paper: 2 Hz).
+        operator_timeout_s: no tracked operator for longer than this → hold.
+        autonomous_grasp_distance_m: in autonomous mode, hand over to the grasp primitive once
+            the tool is this close to {G} ...
+        autonomous_grasp_timeout_s: ... or after this long tracking {G}.
+        prompt: the free-text target; None = no grounding, no assistance.
+    """
+
+    control_hz: float = 50.0
+    operator_hz: float = 30.0
+    perception_hz: float = 2.0
+    operator_timeout_s: float = 0.5
+    autonomous_grasp_distance_m: float = 0.03
+    autonomous_grasp_timeout_s: float = 8.0
+    prompt: str | None = None
+
+
+@dataclass(frozen=True)
+class CycleRecord:
+    """What one control cycle did (for --record and the evaluations)."""
+
+    stamp_s: float
+    mode: str
+    status: str
+    reason: str
+    p_operator_body_m: np.ndarray | None
+    p_reference_body_m: np.ndarray | None
+    p_tool_world_m: np.ndarray
+    q_rad: np.ndarray
+    q_command_rad: np.ndarray | None
+    grasp_world_m: np.ndarray | None
+    solve_ms: float
+
+
+@dataclass
+class TeleopLog:
+    """Everything the loop observed, in time order."""
+
+    cycles: list[CycleRecord] = field(default_factory=list)
+    events: list[tuple[float, str]] = field(default_factory=list)
+    holds: dict[str, int] = field(default_factory=dict)
+
+    def event(self, stamp_s: float, text: str) -> None:
+        if not self.events or self.events[-1][1] != text:
+            LOG.info("%.2f s: %s", stamp_s, text)
+            self.events.append((stamp_s, text))
+
+
+class TeleopLoop:
+    """One teleoperation session on a Robot.
+
+    Args:
+        robot: the backend (SimRobot or SpotRobot).
+        operator_frames: called with the time, returns the next operator RGB-D frame.
+        tracker: the operator tracker (landmarks → p_target, roll, gestures, mode).
+        controller: the MPPI arm controller.
+        mapper: the live map, or None to use ``fixed_field`` (e.g. the simulator's truth).
+        grounding: the grounding pipeline, or None (no assistance).
+        advance: how time passes: ``robot.step`` in simulation, a sleep on a robot.
+        world_T_tool: where the tool is (the Robot's ``world_T_link("tool")``).
+        on_cycle: called after every control cycle (e.g. the task monitor); returning True
+            ends the session.
+    """
+
+    def __init__(self, robot: Robot, operator_frames: Callable[[float], OperatorFrame | None],
+                 tracker: OperatorTracker, controller: ArmController, config: TeleopConfig,
+                 advance: Callable[[float], None], world_T_tool: Callable[[], np.ndarray],
+                 mapper: Mapper | None = None, fixed_field: DistanceGrid | None = None,
+                 grounding: GroundingPipeline | None = None,
+                 on_cycle: Callable[[CycleRecord], bool] | None = None) -> None:
+        self.robot, self.config = robot, config
+        self.tracker, self.controller = tracker, controller
+        self.mapper, self.grounding = mapper, grounding
+        self._fixed_field = fixed_field
+        self._operator_frames = operator_frames
+        self._advance, self._world_T_tool, self._on_cycle = advance, world_T_tool, on_cycle
+        self.log = TeleopLog()
+        self._track: TrackResult | None = None
+        self._last_seen_s = -np.inf
+        self._grounding_status: GroundingStatus | None = None
+        self._last_hand: CameraFrame | None = None
+        self._autonomous_since_s: float | None = None
+        self._hold_q: np.ndarray | None = None
+        self._gripper_command: float | None = None
+        self.controller.set_body_pose(robot.world_T_body())
+        if grounding is not None and config.prompt:
+            grounding.request(config.prompt)
+
+    # --------------------------------------------------------------------------- stages
+    def _operator_stage(self, now: float) -> None:
+        frame = self._operator_frames(now)
+        if frame is None:
+            return
+        track = self.tracker.step(frame)
+        self._track = track
+        if track.status == "ok":
+            self._last_seen_s = now
+        for event in track.events:
+            self.log.event(now, f"gesture event: {event}")
+            if event == "execute":
+                self._start_autonomous(now)
+        gripper = 1.0 if track.gripper == "open" else 0.0
+        if gripper != self._gripper_command:
+            self._gripper_command = gripper
+            self.robot.command_gripper(gripper)
+        wanted = track.mode if track.mode in ("shared", "autonomous") else "shared"
+        if wanted == "shared" and self.controller.mode == "autonomous":
+            self._autonomous_since_s = None
+            self.controller.set_mode("shared")
+            self.log.event(now, "mode: shared")
+
+    def _start_autonomous(self, now: float) -> None:
+        grasp = self._grasp_world()
+        if grasp is None:
+            self.log.event(now, "autonomous grasp refused: no grasp frame")
+            return
+        self.controller.set_mode("autonomous")
+        self._autonomous_since_s = now
+        self.log.event(now, "mode: autonomous (tracking {G})")
+
+    def _perception_stage(self, now: float) -> None:
+        frames = {camera: self.robot.capture(camera) for camera in CAMERA_NAMES}
+        self._last_hand = frames["hand"]
+        masks = None
+        if self.grounding is not None:
+            status = self.grounding.update(frames, now)
+            if self._grounding_status is None or status.state != self._grounding_status.state:
+                self.log.event(now, f"grounding: {status.state.value} ({status.reason})")
+            self._grounding_status = status
+            masks = {name: m.mask for name, m in self.grounding.masks.items()
+                     if m.mask is not None and m.stamp_s == frames[name].stamp_s}
+        if self.mapper is not None:
+            self.mapper.integrate(list(frames.values()), masks)
+            if self.grounding is not None and not masks:
+                self.mapper.release_target()
+            self.controller.set_distance_field(self.mapper.publish())
+        elif self._fixed_field is not None:  # a known static map: republished as fresh
+            self.controller.set_distance_field(dataclasses.replace(
+                self._fixed_field, stamp_s=now, version=self._fixed_field.version + 1))
+
+    def _grasp_world(self) -> np.ndarray | None:
+        status = self._grounding_status
+        if status is None or status.grasp_frame is None:
+            return None
+        return status.grasp_frame.world_T_grasp[:3, 3].copy()
+
+    def _autonomous_handover(self, now: float, p_tool_world: np.ndarray) -> None:
+        """Track {G}; once close (or after a timeout), the robot's grasp primitive finishes."""
+        grasp = self._grasp_world()
+        if self._autonomous_since_s is None or grasp is None or self._last_hand is None:
+            return
+        close = np.linalg.norm(p_tool_world - grasp) <= self.config.autonomous_grasp_distance_m
+        late = now - self._autonomous_since_s >= self.config.autonomous_grasp_timeout_s
+        if not (close or late):
+            return
+        hand = self.robot.capture("hand")
+        pixel = project_points(hand.intrinsics,
+                               transform_points(invert_transform(hand.world_T_camera), grasp))
+        self._autonomous_since_s = None
+        if not np.all(np.isfinite(pixel)):
+            self.log.event(now, "autonomous grasp: {G} is behind the hand camera")
+            return
+        result = self.robot.grasp_at_pixel(hand, tuple(pixel))
+        self.log.event(self.robot.now_s(), f"autonomous grasp: {result.reason}")
+        self.controller.reset()
+
+    def _control_stage(self, now: float) -> CycleRecord:
+        joint_state = self.robot.joint_state()
+        grasp = self._grasp_world()
+        self.controller.set_grasp_frame(grasp)
+        track = self._track
+        operator_present = now - self._last_seen_s <= self.config.operator_timeout_s
+        p_operator = None if track is None else track.p_target_body_m
+        if p_operator is not None:
+            self.controller.set_reference(p_operator, track.roll_rad or 0.0)
+        if self.controller.mode == "shared" and (not operator_present or p_operator is None):
+            out = self._hold(joint_state.position_rad, now,
+                             "no operator" if track is None or track.status != "ok"
+                             else "operator lost")
+        else:
+            self._hold_q = None
+            out = self.controller.step(joint_state, now)
+            if out.status != "ok":
+                self.log.holds[out.reason] = self.log.holds.get(out.reason, 0) + 1
+                self.log.event(now, f"controller {out.status}: {out.reason}")
+        if out.position_rad is not None:
+            self.robot.command_joint_positions(out.position_rad, out.velocity_rad_s)
+        p_tool = self._world_T_tool()[:3, 3].copy()
+        if self.controller.mode == "autonomous":
+            self._autonomous_handover(now, p_tool)
+        return CycleRecord(
+            stamp_s=now, mode=out.mode, status=out.status, reason=out.reason,
+            p_operator_body_m=None if p_operator is None else p_operator.copy(),
+            p_reference_body_m=out.p_reference_body_m, p_tool_world_m=p_tool,
+            q_rad=joint_state.position_rad.copy(), q_command_rad=out.position_rad,
+            grasp_world_m=grasp, solve_ms=out.solve_time_s * 1e3)
+
+    def _hold(self, q_rad: np.ndarray, now: float, reason: str) -> ControlOutput:
+        """Freeze where the arm was when the hold began."""
+        if self._hold_q is None:
+            self._hold_q = q_rad.copy()
+        self.log.holds[reason] = self.log.holds.get(reason, 0) + 1
+        self.log.event(now, f"hold: {reason}")
+        self.controller.reset()
+        return ControlOutput(position_rad=self._hold_q.copy(), velocity_rad_s=np.zeros(6),
+                             status="hold", reason=reason, mode=self.controller.mode,
+                             p_reference_body_m=None, solve_time_s=0.0, field_version=None,
+                             stamp_s=now)
+
+    # ----------------------------------------------------------------------------- run
+    def run(self, duration_s: float) -> TeleopLog:
+        """Run for ``duration_s`` (or until ``on_cycle`` says stop)."""
+        start = self.robot.now_s()
+        cfg = self.config
+        scheduler = Scheduler([StageRate("perception", cfg.perception_hz),
+                               StageRate("operator", cfg.operator_hz),
+                               StageRate("control", cfg.control_hz)], start_s=start)
+        dt = 1.0 / cfg.control_hz
+        tick = 0
+        while True:
+            now = self.robot.now_s()
+            if now - start >= duration_s - 1e-9:
+                break
+            stop = False
+            for stage in scheduler.due(now):
+                if stage == "perception":
+                    self._perception_stage(now)
+                elif stage == "operator":
+                    self._operator_stage(now)
+                else:
+                    record = self._control_stage(now)
+                    self.log.cycles.append(record)
+                    stop = self._on_cycle is not None and self._on_cycle(record)
+            if stop:
+                break
+            tick += 1
+            target = start + tick * dt
+            if target > self.robot.now_s():
+                self._advance(target - self.robot.now_s())
+        return self.log
