@@ -22,6 +22,7 @@ COMMAND_MODULES = (
     "telekit.cli.operator",
     "telekit.cli.mapping",
     "telekit.cli.grounding",
+    "telekit.cli.teleop",
 )
 
 

@@ -106,6 +106,8 @@ class TeleopLoop:
         world_T_tool: where the tool is (the Robot's ``world_T_link("tool")``).
         on_cycle: called after every control cycle (e.g. the task monitor); returning True
             ends the session.
+        on_perception: called after every perception tick with the camera frames and the
+            distance field now in use (e.g. the session recorder).
     """
 
     def __init__(self, robot: Robot, operator_frames: Callable[[float], OperatorFrame | None],
@@ -113,13 +115,16 @@ class TeleopLoop:
                  advance: Callable[[float], None], world_T_tool: Callable[[], np.ndarray],
                  mapper: Mapper | None = None, fixed_field: DistanceGrid | None = None,
                  grounding: GroundingPipeline | None = None,
-                 on_cycle: Callable[[CycleRecord], bool] | None = None) -> None:
+                 on_cycle: Callable[[CycleRecord], bool] | None = None,
+                 on_perception: Callable[[float, dict[str, CameraFrame], DistanceGrid | None],
+                                         None] | None = None) -> None:
         self.robot, self.config = robot, config
         self.tracker, self.controller = tracker, controller
         self.mapper, self.grounding = mapper, grounding
         self._fixed_field = fixed_field
         self._operator_frames = operator_frames
         self._advance, self._world_T_tool, self._on_cycle = advance, world_T_tool, on_cycle
+        self._on_perception = on_perception
         self.log = TeleopLog()
         self._track: TrackResult | None = None
         self._last_seen_s = -np.inf
@@ -175,14 +180,19 @@ class TeleopLoop:
             self._grounding_status = status
             masks = {name: m.mask for name, m in self.grounding.masks.items()
                      if m.mask is not None and m.stamp_s == frames[name].stamp_s}
+        grid = None
         if self.mapper is not None:
             self.mapper.integrate(list(frames.values()), masks)
             if self.grounding is not None and not masks:
                 self.mapper.release_target()
-            self.controller.set_distance_field(self.mapper.publish())
+            grid = self.mapper.publish()
         elif self._fixed_field is not None:  # a known static map: republished as fresh
-            self.controller.set_distance_field(dataclasses.replace(
-                self._fixed_field, stamp_s=now, version=self._fixed_field.version + 1))
+            grid = dataclasses.replace(self._fixed_field, stamp_s=now,
+                                       version=self._fixed_field.version + 1)
+        if grid is not None:
+            self.controller.set_distance_field(grid)
+        if self._on_perception is not None:
+            self._on_perception(now, frames, grid)
 
     def _grasp_world(self) -> np.ndarray | None:
         status = self._grounding_status

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -143,6 +144,21 @@ class _VirtualOperatorSource:
         return self.camera.render(now_s)
 
 
+def _paced(step: Callable[[float], None]) -> Callable[[float], None]:
+    """Step the simulator, then sleep so that simulated time does not run ahead of the wall."""
+    start = time.perf_counter()
+    simulated = [0.0]
+
+    def advance(dt_s: float) -> None:
+        step(dt_s)
+        simulated[0] += dt_s
+        ahead = simulated[0] - (time.perf_counter() - start)
+        if ahead > 0:
+            time.sleep(ahead)
+
+    return advance
+
+
 def _controller(collision: bool, assist: bool, robot: SimRobot) -> ArmController:
     config = load_controller_config()
     costs = config.costs
@@ -156,8 +172,16 @@ def _controller(collision: bool, assist: bool, robot: SimRobot) -> ArmController
     return ArmController(config, model=robot.model, world_T_body=robot.world_T_body())
 
 
-def run_trial(spec: TrialSpec, robot: SimRobot | None = None) -> TrialResult:
-    """Run one trial headless; returns its outcome and measurements."""
+def run_trial(spec: TrialSpec, robot: SimRobot | None = None,
+              operator_frames: Callable[[float], OperatorFrame | None] | None = None,
+              on_perception=None, real_time: bool = False, prompt: str | None = None,
+              gui: bool = False) -> TrialResult:
+    """Run one trial; returns its outcome and measurements.
+
+    ``operator_frames`` replaces the virtual operator by another source (a live camera or a
+    recording); ``real_time`` paces simulated time to the wall clock (needed for a person in
+    front of a camera); ``prompt`` overrides the task's prompt.
+    """
     if spec.condition not in CONDITIONS:
         raise ValueError(f"unknown condition {spec.condition!r}; valid: {sorted(CONDITIONS)}")
     collision, assist, autonomous = CONDITIONS[spec.condition]
@@ -165,10 +189,10 @@ def run_trial(spec: TrialSpec, robot: SimRobot | None = None) -> TrialResult:
     wall_start = time.perf_counter()
     own_robot = robot is None
     robot = robot or SimRobot(task.scene, SimConfig(jitter_seed=spec.seed if spec.jitter else None,
-                                                    noise_seed=spec.seed))
+                                                    noise_seed=spec.seed, gui=gui))
     try:
-        operator = _VirtualOperatorSource(robot, spec.task, "autonomous" if autonomous
-                                          else "shared", spec)
+        operator = operator_frames or _VirtualOperatorSource(
+            robot, spec.task, "autonomous" if autonomous else "shared", spec)
         monitor = TaskMonitor(robot, task)
         grounding = GroundingPipeline(GROUNDERS.make("sim", robot.catalog),
                                       {c: TRACKERS.make("sim", c) for c in CAMERA_NAMES})
@@ -178,10 +202,12 @@ def run_trial(spec: TrialSpec, robot: SimRobot | None = None) -> TrialResult:
         else:
             fixed = robot.ground_truth_distance_grid(exclude=(task.target,))
         loop = TeleopLoop(robot, operator, OperatorTracker(), _controller(collision, assist, robot),
-                          TeleopConfig(prompt=task.prompt), advance=robot.step,
+                          TeleopConfig(prompt=prompt or task.prompt),
+                          advance=_paced(robot.step) if real_time else robot.step,
                           world_T_tool=lambda: robot.world_T_link("tool"), mapper=mapper,
                           fixed_field=fixed, grounding=grounding,
-                          on_cycle=lambda record: monitor.update().outcome is not None)
+                          on_cycle=lambda record: monitor.update().outcome is not None,
+                          on_perception=on_perception)
         log = loop.run(spec.duration_s)
         status = monitor.status
         outcome = status.outcome or "timeout"
