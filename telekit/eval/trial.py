@@ -124,6 +124,8 @@ class _VirtualOperatorSource:
         self._place_world = None if zone is None else np.array(zone.center_m) + \
             [0.0, 0.0, zone.size_m[2] / 2 - 0.05]
         self.last_pose = None
+        #: the grounding pipeline whose state the interface shows the person (set by run_trial)
+        self.grounding: GroundingPipeline | None = None
 
     def _to_body(self, points_world: np.ndarray) -> np.ndarray:
         return transform_points(invert_transform(self.robot.world_T_body()), points_world)
@@ -135,7 +137,11 @@ class _VirtualOperatorSource:
             holding=self.robot.held_object == self.task.target,
             target_body_m=self._to_body(catalog.affordance_points_world_m(self._target_id)[0]),
             target_centre_body_m=self._to_body(catalog.object_position_world_m(self._target_id)),
-            place_body_m=None if self._place_world is None else self._to_body(self._place_world))
+            place_body_m=None if self._place_world is None else self._to_body(self._place_world),
+            assistance_ready=self.grounding is None or self.grounding.state.value in
+            ("tracking", "lost", "failed"),
+            target_angle_rad=self.robot.joint_angle_rad(self.task.target)
+            if self.task.name == "valve" else 0.0)
         pose = self.person.update(view)
         self.last_pose = pose
         wrist = (pose.hand_body_m - self.geometry.shoulder_body_m) / self._scale
@@ -196,6 +202,8 @@ def run_trial(spec: TrialSpec, robot: SimRobot | None = None,
         monitor = TaskMonitor(robot, task)
         grounding = GroundingPipeline(GROUNDERS.make("sim", robot.catalog),
                                       {c: TRACKERS.make("sim", c) for c in CAMERA_NAMES})
+        if isinstance(operator, _VirtualOperatorSource):
+            operator.grounding = grounding
         mapper = fixed = None
         if spec.map_source == "live":
             mapper = Mapper(MapperConfig())

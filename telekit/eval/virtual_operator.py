@@ -40,8 +40,11 @@ class VirtualOperatorConfig:
         dead_zone_m: seen errors below this are accepted.
         max_corrections: corrective movements before the person closes the claw anyway.
         gesture_hold_s: how long a command gesture is shown.
+        grounding_wait_s: the longest the person holds still waiting for the grounding.
         pregrasp_m: stand-off before the final approach.
-        turn_deg: how far the person turns the valve before releasing it.
+        turn_deg: how far the person turns the valve (as they see the wheel) before releasing.
+        turn_rate_deg_s: how fast the person's hand goes round the wheel.
+        turn_timeout_s: the person gives up turning after this long.
     """
 
     peak_speed_m_s: float = 0.35
@@ -55,8 +58,11 @@ class VirtualOperatorConfig:
     dead_zone_m: float = 0.012
     max_corrections: int = 3
     gesture_hold_s: float = 0.6
+    grounding_wait_s: float = 8.0
     pregrasp_m: float = 0.12
     turn_deg: float = 105.0
+    turn_rate_deg_s: float = 30.0
+    turn_timeout_s: float = 12.0
 
 
 @dataclass(frozen=True)
@@ -71,6 +77,9 @@ class OperatorView:
             the per-trial error of the config).
         target_centre_body_m: the target's reference point (the wheel's centre).
         place_body_m: the centre of the drop zone's top (pick task), else None.
+        assistance_ready: the interface shows that the target is grounded and tracked (or
+            that grounding failed); the person holds the view still until then.
+        target_angle_rad: how far the valve wheel has turned (the person sees it).
     """
 
     now_s: float
@@ -79,6 +88,8 @@ class OperatorView:
     target_body_m: np.ndarray
     target_centre_body_m: np.ndarray
     place_body_m: np.ndarray | None = None
+    assistance_ready: bool = True
+    target_angle_rad: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -182,7 +193,9 @@ class VirtualOperator:
 
         if phase == "mode":
             gesture = "two" if self.style == "autonomous" else "one"
-            if self._elapsed(now) >= cfg.gesture_hold_s:
+            waited = self._elapsed(now)
+            ready = view.assistance_ready or waited >= cfg.grounding_wait_s
+            if waited >= cfg.gesture_hold_s and ready:
                 self._enter("execute" if self.style == "autonomous" else "open", now)
         elif phase == "execute":
             gesture = "closed_fist"
@@ -231,14 +244,25 @@ class VirtualOperator:
                 st.grasp_hand_m = self._hand.copy()
                 self._enter("turn" if self.task == "valve" else "lift", now)
         elif phase == "turn":
-            angle = np.deg2rad(cfg.turn_deg) * min(1.0, self._elapsed(now) / 4.0)
+            if "wheel_start_rad" not in st.extra:
+                st.extra["wheel_start_rad"] = view.target_angle_rad
+                st.extra["hand_angle_rad"] = 0.0
+                st.extra["last_s"] = now
+            turned = abs(view.target_angle_rad - st.extra["wheel_start_rad"])
+            if turned < np.deg2rad(cfg.turn_deg):  # keep turning until the wheel has gone round
+                st.extra["hand_angle_rad"] = min(
+                    st.extra["hand_angle_rad"]
+                    + np.deg2rad(cfg.turn_rate_deg_s) * (now - st.extra["last_s"]), np.pi)
+            st.extra["last_s"] = now
+            angle = st.extra["hand_angle_rad"]
             centre = view.target_centre_body_m + self.perception_error_m
             rotation = np.array([[1, 0, 0], [0, np.cos(angle), -np.sin(angle)],
                                  [0, np.sin(angle), np.cos(angle)]])
             self._hand = centre + rotation @ (st.grasp_hand_m - centre)
             st.segment = None
             st.roll_rad = -angle
-            if self._elapsed(now) >= 4.5:
+            done = turned >= np.deg2rad(cfg.turn_deg)
+            if done or self._elapsed(now) >= cfg.turn_timeout_s or not view.holding:
                 self._enter("release", now)
         elif phase == "lift":
             if st.segment is None or self._elapsed(now) < 0.05:

@@ -1,0 +1,165 @@
+"""The paper's ablation (Table I): five conditions × tasks × N seeded trials.
+
+Trials run in parallel worker processes (or on a Ray cluster); every trial is seeded from the
+run seed and its index, so a run is reproducible from ``--seed`` alone.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from multiprocessing import get_context
+from pathlib import Path
+
+from telekit.errors import UserError
+from telekit.eval.trial import CONDITIONS, TrialSpec
+from telekit.sim.tasks import FAILURE_CAUSES
+
+__all__ = ["AblationPlan", "wilson_interval", "plan_trials", "run_trial_summary",
+           "run_ablation", "aggregate", "plot_ablation"]
+
+
+@dataclass(frozen=True)
+class AblationPlan:
+    trials: int = 5
+    tasks: tuple[str, ...] = ("valve", "pick")
+    conditions: tuple[str, ...] = tuple(CONDITIONS)
+    seed: int = 0
+    duration_s: float = 60.0
+    map_source: str = "live"
+
+
+def wilson_interval(successes: int, trials: int, z: float = 1.959964) -> tuple[float, float]:
+    """Wilson score 95% interval of a binomial proportion."""
+    if trials == 0:
+        return (0.0, 1.0)
+    p = successes / trials
+    denominator = 1 + z * z / trials
+    centre = (p + z * z / (2 * trials)) / denominator
+    half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / denominator
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def plan_trials(plan: AblationPlan) -> list[TrialSpec]:
+    """Trial k of a task uses seed ``plan.seed + k`` in every condition (paired design)."""
+    unknown = [c for c in plan.conditions if c not in CONDITIONS]
+    if unknown:
+        raise UserError(f"--conditions: unknown {unknown}; valid: {', '.join(CONDITIONS)}")
+    bad_tasks = [t for t in plan.tasks if t not in ("valve", "pick")]
+    if bad_tasks:
+        raise UserError(f"--tasks: unknown {bad_tasks}; valid: valve, pick")
+    return [TrialSpec(task=task, condition=condition, seed=plan.seed + k,
+                      duration_s=plan.duration_s, map_source=plan.map_source)
+            for task in plan.tasks for condition in plan.conditions for k in range(plan.trials)]
+
+
+def run_trial_summary(spec: TrialSpec) -> dict:
+    """Worker entry point: one trial, single-threaded torch, JSON-ready summary."""
+    import torch
+
+    from telekit.eval.trial import run_trial
+
+    torch.set_num_threads(1)
+    return run_trial(spec).summary()
+
+
+def run_ablation(plan: AblationPlan, workers: int = 2, ray_address: str | None = None,
+                 progress: Callable[[dict], None] | None = None) -> list[dict]:
+    """Run every planned trial; returns their summaries in plan order."""
+    specs = plan_trials(plan)
+    if ray_address is not None:
+        return _run_on_ray(specs, ray_address, progress)
+    if workers <= 1:
+        results = []
+        for spec in specs:
+            results.append(run_trial_summary(spec))
+            if progress:
+                progress(results[-1])
+        return results
+    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
+        futures = [pool.submit(run_trial_summary, spec) for spec in specs]
+        results = []
+        for future in futures:
+            results.append(future.result())
+            if progress:
+                progress(results[-1])
+    return results
+
+
+def _run_on_ray(specs: list[TrialSpec], address: str, progress) -> list[dict]:
+    try:
+        import ray
+    except ImportError:
+        raise UserError('--ray needs the cluster extra: pip install "telekit[cluster]"') from None
+    ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
+    remote = ray.remote(num_cpus=1)(run_trial_summary)
+    refs = [remote.remote(spec) for spec in specs]
+    results = []
+    for ref in refs:
+        results.append(ray.get(ref))
+        if progress:
+            progress(results[-1])
+    return results
+
+
+def aggregate(plan: AblationPlan, results: list[dict]) -> dict:
+    """The JSON of ``telekit eval ablation``: successes, Wilson 95% CI, failure causes."""
+    table: dict = {}
+    for condition in plan.conditions:
+        table[condition] = {}
+        for task in plan.tasks:
+            rows = [r for r in results if r["condition"] == condition and r["task"] == task]
+            k = sum(r["success"] for r in rows)
+            failures = dict.fromkeys(FAILURE_CAUSES, 0)
+            for r in rows:
+                if not r["success"]:
+                    failures[r["outcome"]] = failures.get(r["outcome"], 0) + 1
+            lo, hi = wilson_interval(k, len(rows))
+            table[condition][task] = {"successes": k, "trials": len(rows),
+                                      "ci95": [round(lo, 3), round(hi, 3)], "failures": failures}
+    wall = [r["wall_time_s"] for r in results]
+    sim = [r["sim_time_s"] for r in results]
+    return {"conditions": table, "seed": plan.seed, "trials_per_cell": plan.trials,
+            "tasks": list(plan.tasks), "map": plan.map_source,
+            "sim_time_s_total": round(sum(sim), 2), "wall_time_s_total": round(sum(wall), 2),
+            "real_time_factor": round(sum(sim) / max(sum(wall), 1e-9), 3)}
+
+
+def plot_ablation(summary: dict, out_dir: Path) -> Path:
+    """Success rate with Wilson intervals and failure causes per condition and task (PNG)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    conditions = list(summary["conditions"])
+    tasks = summary["tasks"]
+    fig, axes = plt.subplots(1, len(tasks), figsize=(6 * len(tasks), 4.2), squeeze=False)
+    colours = {"contact": "tab:red", "missed_grasp": "tab:orange", "timeout": "tab:grey"}
+    for ax, task in zip(axes[0], tasks, strict=True):
+        x = np.arange(len(conditions))
+        cells = [summary["conditions"][c][task] for c in conditions]
+        trials = np.array([max(c["trials"], 1) for c in cells])
+        rate = np.array([c["successes"] for c in cells]) / trials
+        lo = rate - np.array([c["ci95"][0] for c in cells])
+        hi = np.array([c["ci95"][1] for c in cells]) - rate
+        ax.bar(x - 0.2, rate, 0.4, yerr=[lo, hi], capsize=4, color="tab:green", label="success")
+        bottom = np.zeros(len(conditions))
+        for cause, colour in colours.items():
+            share = np.array([c["failures"].get(cause, 0) for c in cells]) / trials
+            ax.bar(x + 0.2, share, 0.4, bottom=bottom, color=colour, label=cause)
+            bottom += share
+        ax.set_xticks(x, conditions, rotation=20)
+        ax.set_ylim(0, 1.05)
+        ax.set_title(f"{task}: {int(trials[0])} trials per condition")
+        ax.set_ylabel("fraction of trials")
+    axes[0][0].legend(loc="upper left", fontsize=8)
+    fig.tight_layout()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    path = out_dir / "ablation.png"
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path

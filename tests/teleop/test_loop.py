@@ -1,0 +1,100 @@
+"""The teleoperation loop: determinism, safety holds and failure causes, with the full pipeline."""
+
+import json
+
+import numpy as np
+import pytest
+import torch
+from click.testing import CliRunner
+
+from telekit.cli.main import cli
+from telekit.eval.trial import TrialSpec, run_trial
+
+pytestmark = pytest.mark.sim
+
+READY_BODY = np.array([0.75, 0.0, 0.30])  # the tool at the scenes' ready pose
+
+
+@pytest.fixture(autouse=True)
+def _one_thread():
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
+
+
+def test_same_seed_same_trajectory():
+    spec = TrialSpec(task="valve", condition="full", seed=3, duration_s=1.5, map_source="truth")
+    a, b = run_trial(spec), run_trial(spec)
+    tool_a = np.array([c.p_tool_world_m for c in a.log.cycles])
+    tool_b = np.array([c.p_tool_world_m for c in b.log.cycles])
+    assert len(tool_a) == len(tool_b) == 75
+    np.testing.assert_array_equal(tool_a, tool_b)
+    assert a.events == b.events
+
+
+def test_operator_leaving_the_view_makes_the_arm_hold(scripted):
+    reach = [(0.0, READY_BODY, "one"), (3.0, READY_BODY + [0.15, 0.2, 0.05], "none")]
+    operator = scripted(reach, vanish_after_s=1.5)
+    result = run_trial(TrialSpec(condition="full", duration_s=3.0, map_source="truth"),
+                       operator_frames=operator)
+    held = [c for c in result.log.cycles if c.status == "hold"]
+    assert held and held[0].stamp_s == pytest.approx(2.0, abs=0.1)  # 1.5 s + 0.5 s timeout
+    assert held[0].reason in ("operator lost", "no operator")
+    commands = np.array([c.q_command_rad for c in held])
+    np.testing.assert_array_equal(commands, commands[0][None].repeat(len(commands), 0))
+    tool = np.array([c.p_tool_world_m for c in held])
+    assert np.linalg.norm(tool[-1] - tool[0]) < 0.01
+    assert any("hold" in text for _, text in result.events)
+
+
+def test_a_stale_map_makes_the_controller_hold(scripted, monkeypatch):
+    from telekit.teleop import TeleopLoop
+
+    monkeypatch.setattr(TeleopLoop, "_perception_stage", lambda self, now: None)  # map frozen
+    operator = scripted([(0.0, READY_BODY, "one"), (3.0, READY_BODY + [0.1, 0, 0], "none")])
+    result = run_trial(TrialSpec(condition="full", duration_s=1.0, map_source="truth"),
+                       operator_frames=operator)
+    assert all(c.status == "hold" for c in result.log.cycles)
+    assert "distance field" in result.log.cycles[-1].reason
+
+
+def _into_the_cone(condition, scripted):
+    cone_body = np.array([0.80, 0.50, 0.35 - 0.52])  # inside cone_left, 35 cm above the floor
+    script = [(0.0, READY_BODY, "one"), (1.0, READY_BODY, "none"),
+              (4.0, cone_body + [0, 0, 0.25], "none"), (6.0, cone_body, "none")]
+    return run_trial(TrialSpec(condition=condition, duration_s=7.0, map_source="truth"),
+                     operator_frames=scripted(script))
+
+
+def test_without_collision_costs_a_command_into_a_cone_is_a_contact(scripted):
+    result = _into_the_cone("teleop", scripted)
+    assert result.outcome == "contact" and "cone_left" in result.contacts
+
+
+def test_with_collision_costs_the_same_command_never_touches(scripted):
+    result = _into_the_cone("teleop+C", scripted)
+    assert result.outcome == "timeout" and result.contacts == []
+    assert result.min_clearance_m > 0.0
+
+
+def test_closing_on_nothing_is_a_missed_grasp(scripted):
+    script = [(0.0, READY_BODY, "one"), (0.8, READY_BODY, "open_palm"),
+              (1.6, READY_BODY, "closed_fist")]
+    result = run_trial(TrialSpec(condition="full", duration_s=4.0, map_source="truth"),
+                       operator_frames=scripted(script))
+    assert result.outcome == "missed_grasp"
+
+
+def test_teleop_cli_valve_completes_headless(tmp_path):
+    result = CliRunner().invoke(cli, ["teleop", "--sim", "--task", "valve", "--duration", "20",
+                                      "--json", "--record", str(tmp_path)])
+    assert result.exit_code == 0, result.output
+    summary = json.loads(result.output.strip().splitlines()[-1])
+    assert summary["outcome"] in ("success", "contact", "missed_grasp", "timeout")
+    assert summary["success"] == (summary["outcome"] == "success")
+    for key in ("contacts", "sim_time_s", "wall_time_s", "min_clearance_m", "grasp_error_m",
+                "controller_ms"):
+        assert key in summary
+    assert (tmp_path / "cycles.csv").is_file() and (tmp_path / "summary.json").is_file()
+    assert any((tmp_path / "maps").iterdir())
