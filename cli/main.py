@@ -23,6 +23,7 @@ COMMAND_MODULES = (
     "telekit.cli.mapping",
     "telekit.cli.grounding",
     "telekit.cli.teleop",
+    "telekit.cli.evaluation",
 )
 
 

@@ -25,6 +25,7 @@ from telekit.grounding.trackers import TRACKERS
 from telekit.mapping.config import MapperConfig
 from telekit.mapping.mapper import Mapper
 from telekit.operator.command import robot_arm_geometry
+from telekit.operator.config import OperatorConfig, SmootherConfig
 from telekit.operator.frames import OperatorFrame
 from telekit.operator.synthetic import SyntheticOperator
 from telekit.operator.tracker import OperatorTracker
@@ -58,6 +59,7 @@ class TrialSpec:
         operator: the virtual operator's parameters.
         pixel_noise_px / depth_noise_m: landmark pixel noise and operator-camera depth noise.
         jitter: per-trial scene pose jitter.
+        smoother: the operator tracker's smoother, "ema" or "kalman".
     """
 
     task: str = "valve"
@@ -69,6 +71,7 @@ class TrialSpec:
     pixel_noise_px: float = 1.5
     depth_noise_m: float = 0.01
     jitter: bool = True
+    smoother: str = "ema"
 
 
 @dataclass(frozen=True)
@@ -89,6 +92,7 @@ class TrialResult:
     holds: dict[str, int]
     events: list[tuple[float, str]]
     log: TeleopLog
+    world_T_body: np.ndarray
 
     def summary(self) -> dict:
         return {
@@ -181,12 +185,13 @@ def _controller(collision: bool, assist: bool, robot: SimRobot) -> ArmController
 def run_trial(spec: TrialSpec, robot: SimRobot | None = None,
               operator_frames: Callable[[float], OperatorFrame | None] | None = None,
               on_perception=None, real_time: bool = False, prompt: str | None = None,
-              gui: bool = False) -> TrialResult:
+              gui: bool = False, ground: bool = True) -> TrialResult:
     """Run one trial; returns its outcome and measurements.
 
     ``operator_frames`` replaces the virtual operator by another source (a live camera or a
     recording); ``real_time`` paces simulated time to the wall clock (needed for a person in
-    front of a camera); ``prompt`` overrides the task's prompt.
+    front of a camera); ``prompt`` overrides the task's prompt; ``ground=False`` runs without
+    grounding (no assistance), as in the tracking-accuracy experiment.
     """
     if spec.condition not in CONDITIONS:
         raise ValueError(f"unknown condition {spec.condition!r}; valid: {sorted(CONDITIONS)}")
@@ -209,8 +214,9 @@ def run_trial(spec: TrialSpec, robot: SimRobot | None = None,
             mapper = Mapper(MapperConfig())
         else:
             fixed = robot.ground_truth_distance_grid(exclude=(task.target,))
-        loop = TeleopLoop(robot, operator, OperatorTracker(), _controller(collision, assist, robot),
-                          TeleopConfig(prompt=prompt or task.prompt),
+        tracker = OperatorTracker(OperatorConfig(smoother=SmootherConfig(kind=spec.smoother)))
+        loop = TeleopLoop(robot, operator, tracker, _controller(collision, assist, robot),
+                          TeleopConfig(prompt=(prompt or task.prompt) if ground else None),
                           advance=_paced(robot.step) if real_time else robot.step,
                           world_T_tool=lambda: robot.world_T_link("tool"), mapper=mapper,
                           fixed_field=fixed, grounding=grounding,
@@ -236,7 +242,8 @@ def run_trial(spec: TrialSpec, robot: SimRobot | None = None,
             grasp_error_m=grasp_error,
             min_clearance_m=None if clearance is None else float(np.min(clearance)),
             solve_ms_median=float(np.median(solve)), solve_ms_p95=float(np.percentile(solve, 95)),
-            holds=dict(log.holds), events=list(log.events), log=log)
+            holds=dict(log.holds), events=list(log.events), log=log,
+            world_T_body=robot.world_T_body())
     finally:
         if own_robot:
             robot.close()

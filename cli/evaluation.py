@@ -1,0 +1,131 @@
+"""``telekit eval ablation`` and ``telekit eval tracking``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import click
+from rich.console import Console
+from rich.table import Table
+
+from telekit.errors import UserError
+
+__all__ = ["COMMANDS"]
+
+PAPER_TABLE = {  # Table I of the paper, 5 trials per cell: (valve, pick)
+    "teleop": ("0/5", "1/5"), "teleop+C": ("2/5", "2/5"), "teleop+PF": ("3/5", "4/5"),
+    "full": ("5/5", "5/5"), "autonomous": ("4/5", "4/5"),
+}
+
+
+def _csv(value: str, flag: str) -> tuple[str, ...]:
+    items = tuple(v.strip() for v in value.split(",") if v.strip())
+    if not items:
+        raise UserError(f"{flag}: give a comma-separated list")
+    return items
+
+
+@click.command("ablation")
+@click.option("--trials", type=click.IntRange(min=1), default=5, show_default=True,
+              help="Seeded trials per condition and task.")
+@click.option("--tasks", default="valve,pick", show_default=True, help="Comma-separated tasks.")
+@click.option("--conditions", default="teleop,teleop+C,teleop+PF,full,autonomous",
+              show_default=True, help="Comma-separated conditions (C = collision costs, "
+                                      "PF = potential field).")
+@click.option("--seed", type=int, default=0, show_default=True,
+              help="Trial k uses seed + k (scene jitter, operator errors, noise).")
+@click.option("--duration", "duration_s", type=click.FloatRange(min=1.0), default=60.0,
+              show_default=True, help="Time limit of a trial in seconds of simulated time.")
+@click.option("--map", "map_source", type=click.Choice(["live", "truth"]), default="live",
+              show_default=True, help="Distance field: live TSDF/ESDF or the scene's truth.")
+@click.option("--workers", type=click.IntRange(min=1), default=2, show_default=True,
+              help="Parallel worker processes (one trial each, one torch thread).")
+@click.option("--ray", "ray_address", default=None,
+              help="Run the trials on a Ray cluster at this address ('auto' for a local one).")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Folder for ablation.json, trials.json and ablation.png.")
+@click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
+def ablation(trials: int, tasks: str, conditions: str, seed: int, duration_s: float,
+             map_source: str, workers: int, ray_address: str | None, out_dir: Path | None,
+             as_json: bool) -> None:
+    """The paper's ablation: success / trials with Wilson 95% intervals and failure causes."""
+    from telekit.eval.ablation import AblationPlan, aggregate, plot_ablation, run_ablation
+
+    plan = AblationPlan(trials=trials, tasks=_csv(tasks, "--tasks"),
+                        conditions=_csv(conditions, "--conditions"), seed=seed,
+                        duration_s=duration_s, map_source=map_source)
+    console = Console(stderr=True)
+    done = []
+
+    def progress(result: dict) -> None:
+        done.append(result)
+        if not as_json:
+            console.print(f"  {len(done):3d}  {result['task']:<5} {result['condition']:<11} "
+                          f"seed {result['seed']:<4} {result['outcome']:<12} "
+                          f"({result['sim_time_s']:.0f} s sim, {result['wall_time_s']:.0f} s)")
+
+    results = run_ablation(plan, workers=workers, ray_address=ray_address, progress=progress)
+    summary = aggregate(plan, results)
+    if out_dir is not None:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        (out_dir / "ablation.json").write_text(json.dumps(summary, indent=2) + "\n")
+        (out_dir / "trials.json").write_text(json.dumps(results, indent=1) + "\n")
+        summary["plot"] = str(plot_ablation(summary, out_dir))
+    if as_json:
+        click.echo(json.dumps(summary))
+        return
+    table = Table(title=f"Ablation ({plan.trials} trials per cell, seed {plan.seed}, "
+                        f"{plan.map_source} map)")
+    table.add_column("condition")
+    for task in plan.tasks:
+        table.add_column(task)
+        table.add_column("95% CI")
+        table.add_column("failures (contact / missed / timeout)")
+    table.add_column("paper (valve, pick)")
+    for condition, cells in summary["conditions"].items():
+        row = [condition]
+        for task in plan.tasks:
+            cell = cells[task]
+            f = cell["failures"]
+            row += [f"{cell['successes']}/{cell['trials']}",
+                    f"{cell['ci95'][0]:.2f}–{cell['ci95'][1]:.2f}",
+                    f"{f['contact']} / {f['missed_grasp']} / {f['timeout']}"]
+        row.append(", ".join(PAPER_TABLE.get(condition, ("", ""))))
+        table.add_row(*row)
+    Console().print(table)
+
+
+@click.command("tracking")
+@click.option("--duration", "duration_s", type=click.FloatRange(min=5.0), default=30.0,
+              show_default=True, help="Length of the free-motion session (s, simulated).")
+@click.option("--seed", type=int, default=0, show_default=True, help="Noise seed.")
+@click.option("--plot", "plot_path", type=click.Path(dir_okay=False, path_type=Path),
+              default=None, help="PNG of command vs executed per axis.")
+@click.option("--json", "as_json", is_flag=True, help="Print the RMSEs as JSON.")
+def tracking(duration_s: float, seed: int, plot_path: Path | None, as_json: bool) -> None:
+    """Full-pipeline positional RMSE (mm), overall and per axis, EMA vs Kalman smoother."""
+    import torch
+
+    from telekit.eval.tracking import PAPER_RMSE_MM, plot_tracking, run_tracking
+
+    torch.set_num_threads(1)
+    runs = [run_tracking(smoother, duration_s=duration_s, seed=seed)
+            for smoother in ("ema", "kalman")]
+    if plot_path is not None:
+        plot_tracking(runs, plot_path)
+    summary = {"rmse_mm": {r.smoother: r.rmse_mm for r in runs}, "paper_rmse_mm": PAPER_RMSE_MM,
+               "duration_s": duration_s, "seed": seed}
+    if as_json:
+        click.echo(json.dumps(summary))
+        return
+    for run in runs:
+        r = run.rmse_mm
+        click.echo(f"{run.smoother:<7} RMSE {r['overall']:.1f} mm (x {r['x']:.1f}, y {r['y']:.1f}, "
+                   f"z {r['z']:.1f})")
+    p = PAPER_RMSE_MM
+    click.echo(f"paper   RMSE {p['overall']:.1f} mm (x {p['x']:.1f}, y {p['y']:.1f}, "
+               f"z {p['z']:.1f})")
+
+
+COMMANDS = [("eval", ablation), ("eval", tracking)]
