@@ -24,6 +24,7 @@ COMMAND_MODULES = (
     "telekit.cli.grounding",
     "telekit.cli.teleop",
     "telekit.cli.evaluation",
+    "telekit.cli.mapping",
 )
 
 

@@ -42,14 +42,17 @@ __all__ = ["COMMANDS"]
 @click.option("--unknown", "unknown_policy", type=click.Choice(["free", "obstacle"]),
               default="free", show_default=True,
               help="How never-observed voxels enter the ESDF.")
+@click.option("--stride", type=int, default=1, show_default=True,
+              help="Use every N-th frame of each camera (frames).")
 @click.option("--device", default="cpu", show_default=True,
               help="torch device for integration (cpu, cuda).")
 @click.option("--json", "as_json", is_flag=True, help="Print a JSON summary instead of tables.")
 def map_command(recording, voxel_m, max_range_m, out_path, mesh_path, bounds, margin_m,
-                intrinsics, depth_scale, tolerance_s, truncation_voxels, unknown_policy, device,
-                as_json):
+                intrinsics, depth_scale, tolerance_s, truncation_voxels, unknown_policy, stride,
+                device, as_json):
     """Build a TSDF + ESDF map from a recorded RGB-D sequence (TUM layout, one or more cameras)."""
     from telekit.errors import UserError
+    from telekit.mapping.mapper import torch_device
     from telekit.mapping.offline import (
         map_recording,
         parse_float_list,
@@ -63,6 +66,7 @@ def map_command(recording, voxel_m, max_range_m, out_path, mesh_path, bounds, ma
             raise UserError(f"{name} must be positive, got {value}")
     if depth_scale is not None and not depth_scale > 0:
         raise UserError(f"--depth-scale must be positive, got {depth_scale}")
+    torch_device(device)
     for path in filter(None, (out_path, mesh_path)):
         if not Path(path).resolve().parent.is_dir():
             raise UserError(f"{path}: the output folder does not exist")
@@ -71,16 +75,17 @@ def map_command(recording, voxel_m, max_range_m, out_path, mesh_path, bounds, ma
                   intrinsics=parse_float_list(intrinsics, 4, "--intrinsics") if intrinsics
                   else None, depth_scale=depth_scale, tolerance_s=tolerance_s,
                   truncation_voxels=truncation_voxels, unknown_policy=unknown_policy,
-                  device=device)
+                  device=device, stride=stride)
     if as_json:
         result = map_recording(recording, **kwargs)
     else:
         with Progress("[progress.description]{task.description}", BarColumn(),
                       MofNCompleteColumn(), TimeRemainingColumn(), transient=True,
                       disable=not Console().is_terminal) as progress:
-            task = progress.add_task("integrating", total=None)
-            result = map_recording(recording, **kwargs, on_frame=lambda done, total:
-                                   progress.update(task, completed=done, total=total))
+            task = progress.add_task("reading", total=None)
+            result = map_recording(recording, **kwargs, on_progress=lambda stage, done, total:
+                                   progress.update(task, description=stage, completed=done,
+                                                   total=total))
     save_map_npz(result, out_path)
     summary = result.summary() | {"recording": recording, "out": out_path}
     if mesh_path:
@@ -123,15 +128,17 @@ def bench_map_command(repeats, threads, device, as_json):
     """Time TSDF integration (3 × 320×240 cameras) and ESDF updates next to Open3D."""
     from telekit.errors import UserError
     from telekit.mapping.bench import bench_map
+    from telekit.mapping.mapper import torch_device
 
     if repeats < 1 or threads < 1:
         raise UserError("--repeats and --threads must be at least 1")
+    torch_device(device)
     result = bench_map(repeats=repeats, threads=threads, device=device)
     if as_json:
         click.echo(json.dumps(result, indent=2))
         return
     table = Table(title=f"map benchmark ({result['workspace']['shape']} voxels of "
-                        f"{result['workspace']['voxel_size_m']} m, {threads} threads, "
+                        f"{result['workspace']['voxel_size_m']} m, threads={threads}, "
                         f"{result['device']})")
     for column in ("stage", "median ms", "p95 ms"):
         table.add_column(column)

@@ -19,7 +19,9 @@ class MapperConfig:
 
     Attributes:
         voxel_size_m: voxel edge (paper: 5 cm).
-        workspace_min_world_m / workspace_max_world_m: corners of the mapped box in world.
+        workspace_min_world_m / workspace_max_world_m: corners of the mapped box in world
+            (default: the simulator scenes' frame, robot body above the origin, x forward;
+            the box reaches 10 cm below the floor so the floor is an obstacle in the ESDF).
         max_range_m: voxels farther than this from the camera are not integrated (paper: 1.5 m).
         min_range_m: depth readings closer than this are ignored (sensor minimum).
         truncation_voxels: TSDF truncation band in voxels (nvblox: 4).
@@ -35,10 +37,13 @@ class MapperConfig:
             (robust to a few mask pixels that leak onto the background).
         target_min_pixels: fewer valid masked pixels than this give no box from that frame.
         outside_m: ESDF value reported outside the grid (outside = free).
+        robot_segmentation_id: pixels of a frame's segmentation image with this value are the
+            robot itself and are excluded from both layers (the simulator's ROBOT_OBJECT_ID);
+            None turns this off. Real cameras have no segmentation: use the self-filter.
     """
 
     voxel_size_m: float = 0.05
-    workspace_min_world_m: tuple[float, float, float] = (-0.5, -1.0, 0.0)
+    workspace_min_world_m: tuple[float, float, float] = (-0.5, -1.0, -0.1)
     workspace_max_world_m: tuple[float, float, float] = (1.5, 1.0, 1.5)
     max_range_m: float = 1.5
     min_range_m: float = 0.05
@@ -52,6 +57,7 @@ class MapperConfig:
     target_percentiles: tuple[float, float] = (2.0, 98.0)
     target_min_pixels: int = 20
     outside_m: float = 1.0
+    robot_segmentation_id: int | None = 0
 
     def __post_init__(self) -> None:
         for name in ("workspace_min_world_m", "workspace_max_world_m", "target_percentiles"):

@@ -20,6 +20,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 import torch
 
+from telekit.errors import UserError
 from telekit.geometry.camera import PinholeIntrinsics, deproject_pixels
 from telekit.geometry.distance_grid import DistanceGrid
 from telekit.geometry.transforms import transform_points
@@ -28,7 +29,20 @@ from telekit.mapping.esdf import AlignedBox, occupancy_from_tsdf, signed_distanc
 from telekit.mapping.tsdf import PIXELS_FREE_ONLY, TsdfLayer, VoxelGridSpec
 from telekit.robot.interface import CameraFrame
 
-__all__ = ["Mapper", "MapPublisher", "target_box_from_mask"]
+__all__ = ["Mapper", "MapPublisher", "target_box_from_mask", "torch_device"]
+
+
+def torch_device(name: str) -> torch.device:
+    """Parse a device name ("cpu", "cuda", "cuda:1"); a UserError when it is unusable here."""
+    try:
+        device = torch.device(name)
+    except RuntimeError:
+        raise UserError(f"--device: {name!r} is not a torch device (cpu, cuda, cuda:N)") from None
+    if device.type == "cuda" and not torch.cuda.is_available():
+        raise UserError(f"--device {name}: CUDA is not available in this torch build/machine")
+    if device.type not in ("cpu", "cuda"):
+        raise UserError(f"--device {name}: only cpu and cuda are supported")
+    return device
 
 
 def target_box_from_mask(depth_m: np.ndarray, mask: np.ndarray, intrinsics: PinholeIntrinsics,
@@ -87,7 +101,8 @@ class Mapper:
         return self._revision
 
     def integrate(self, frames: Sequence[CameraFrame],
-                  masks: Sequence[np.ndarray | None] | Mapping[str, np.ndarray] | None = None
+                  masks: Sequence[np.ndarray | None] | Mapping[str, np.ndarray] | None = None,
+                  exclude: Sequence[np.ndarray | None] | Mapping[str, np.ndarray] | None = None
                   ) -> None:
         """Fuse one image set (any number of posed cameras) into the layers.
 
@@ -96,20 +111,24 @@ class Mapper:
             masks: per-frame (H, W) bool target masks, aligned with ``frames`` or keyed by camera
                 name; None (or a None entry) when a camera sees no target. When any mask yields a
                 target box, it replaces the previous one (union over this call's cameras).
+            exclude: per-frame (H, W) bool masks of pixels that belong in no layer, typically the
+                robot itself (:func:`telekit.mapping.self_filter.self_filter_mask`); they only
+                carve free space in front of them. Frames with a segmentation image also
+                exclude their ``config.robot_segmentation_id`` pixels.
         """
-        if isinstance(masks, Mapping):
-            masks = [masks.get(frame.camera) for frame in frames]
-        masks = list(masks) if masks is not None else [None] * len(frames)
-        if len(masks) != len(frames):
-            raise ValueError(f"{len(masks)} masks for {len(frames)} frames")
+        masks = self._per_frame(frames, masks, "masks")
+        exclude = self._per_frame(frames, exclude, "exclude masks")
         with self._lock:
             self.dynamic.decay(self.config.dynamic_weight_decay)
             box = None
-            for frame, mask in zip(frames, masks, strict=True):
+            for frame, mask, excluded in zip(frames, masks, exclude, strict=True):
+                excluded = self._with_robot_pixels(frame, excluded)
                 self.integrate_depth(frame.depth_m, frame.intrinsics, frame.world_T_camera, mask,
-                                     frame.stamp_s)
+                                     frame.stamp_s, excluded)
                 if mask is not None:
-                    frame_box = target_box_from_mask(frame.depth_m, mask, frame.intrinsics,
+                    target = np.asarray(mask, bool) if excluded is None else \
+                        np.asarray(mask, bool) & ~np.asarray(excluded, bool)
+                    frame_box = target_box_from_mask(frame.depth_m, target, frame.intrinsics,
                                                      frame.world_T_camera, self.config)
                     if frame_box is not None:
                         box = frame_box if box is None else box.union(frame_box)
@@ -117,15 +136,42 @@ class Mapper:
                 self.target_box = box
             self._revision += 1
 
+    def _with_robot_pixels(self, frame: CameraFrame, excluded: np.ndarray | None
+                           ) -> np.ndarray | None:
+        """Add the robot's own pixels of a segmented (simulated) frame to ``excluded``."""
+        robot_id = self.config.robot_segmentation_id
+        if robot_id is None or frame.segmentation is None:
+            return excluded
+        robot = np.asarray(frame.segmentation) == robot_id
+        return robot if excluded is None else robot | np.asarray(excluded, bool)
+
+    @staticmethod
+    def _per_frame(frames: Sequence[CameraFrame], masks, what: str) -> list:
+        if isinstance(masks, Mapping):
+            return [masks.get(frame.camera) for frame in frames]
+        masks = list(masks) if masks is not None else [None] * len(frames)
+        if len(masks) != len(frames):
+            raise ValueError(f"{len(masks)} {what} for {len(frames)} frames")
+        return masks
+
     def integrate_depth(self, depth_m: np.ndarray | torch.Tensor, intrinsics: PinholeIntrinsics,
                         world_T_camera: np.ndarray, mask: np.ndarray | None = None,
-                        stamp_s: float = 0.0) -> None:
-        """Fuse one depth image: unmasked pixels → static; masked → dynamic (+ free in static)."""
-        depth = torch.as_tensor(depth_m, device=self.static.device)
+                        stamp_s: float = 0.0, exclude: np.ndarray | None = None) -> None:
+        """Fuse one depth image: unmasked pixels → static; masked → dynamic (+ free in static);
+        excluded pixels → free space in front of them only."""
+        device = self.static.device
+        depth = torch.as_tensor(depth_m, device=device)
+        mask, exclude = (None if m is None else torch.as_tensor(m, device=device).bool()
+                         for m in (mask, exclude))
+        static_free_only = mask if exclude is None else (
+            exclude if mask is None else mask | exclude)
         with self._lock:
-            self.static.integrate(depth, intrinsics, world_T_camera, mask, PIXELS_FREE_ONLY)
+            self.static.integrate(depth, intrinsics, world_T_camera, static_free_only,
+                                  PIXELS_FREE_ONLY)
             if mask is not None:
-                self.dynamic.integrate(depth, intrinsics, world_T_camera, mask, only_masked=True)
+                target = mask if exclude is None else mask & ~exclude
+                self.dynamic.integrate(depth, intrinsics, world_T_camera, target,
+                                       only_masked=True)
             self._stamp_s = max(self._stamp_s, float(stamp_s))
             self._revision += 1
 
@@ -174,7 +220,9 @@ class Mapper:
                             origin_world_m=np.asarray(self.spec.origin_world_m),
                             voxel_size_m=cfg.voxel_size_m, version=version, stamp_s=stamp_s,
                             outside_m=cfg.outside_m)
-        self.latest = grid
+        with self._lock:  # a slower concurrent publish must not replace a newer snapshot
+            if self.latest is None or grid.version > self.latest.version:
+                self.latest = grid
         return grid
 
 
@@ -182,7 +230,8 @@ class MapPublisher:
     """Publishes the mapper's ESDF at up to ``rate_hz`` in a daemon thread.
 
     Use as a context manager (or ``start``/``stop``); read ``mapper.latest`` or ``latest`` at
-    any time. A snapshot is only recomputed when the map changed since the last one.
+    any time. A snapshot is only recomputed when the map changed since the last one. If
+    ``publish`` fails, the thread stops, ``error`` holds the exception and ``stop`` re-raises it.
     """
 
     def __init__(self, mapper: Mapper, rate_hz: float = 10.0) -> None:
@@ -191,6 +240,8 @@ class MapPublisher:
         self.mapper = mapper
         self.period_s = 1.0 / rate_hz
         self.published = 0
+        #: The exception that stopped the thread (re-raised by ``stop``), else None.
+        self.error: Exception | None = None
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
 
@@ -207,10 +258,13 @@ class MapPublisher:
         return self
 
     def stop(self) -> None:
+        """Stop the thread; re-raise the exception that ended it early, if any."""
         if self._thread is not None:
             self._stop.set()
             self._thread.join()
             self._thread = None
+        if self.error is not None:
+            raise self.error
 
     def _run(self) -> None:
         published_revision = -1
@@ -218,7 +272,11 @@ class MapPublisher:
             started = time.monotonic()
             revision = self.mapper.revision
             if revision != published_revision:
-                self.mapper.publish()
+                try:
+                    self.mapper.publish()
+                except Exception as exc:  # surfaced by stop(); the last snapshot stays
+                    self.error = exc
+                    return
                 published_revision = revision
                 self.published += 1
             self._stop.wait(max(0.0, self.period_s - (time.monotonic() - started)))

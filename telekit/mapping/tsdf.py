@@ -20,13 +20,14 @@ import numpy as np
 import torch
 
 from telekit.geometry.camera import PinholeIntrinsics
-from telekit.geometry.transforms import invert_transform
+from telekit.geometry.transforms import invert_transform, transform_points
 
 __all__ = ["VoxelGridSpec", "TsdfLayer", "PIXELS_ALL", "PIXELS_FREE_ONLY"]
 
 #: Integration modes for the pixels selected by a mask.
 PIXELS_ALL = "all"
 PIXELS_FREE_ONLY = "free_only"
+_CPU_BLOCK = 16384  # voxels per block on CPU, below torch's 32768-element parallel grain
 
 
 @dataclass(frozen=True)
@@ -84,7 +85,7 @@ class TsdfLayer:
         self.min_range_m = float(min_range_m)
         self.device = torch.device(device)
         self.dtype = dtype
-        self._centres = spec.voxel_centres(self.device, dtype)
+        self.num_voxels = spec.num_voxels
         # drop-off: weight 1 down to one voxel behind the surface, 0 at τ behind it
         self._drop_off_scale = 1.0 / max(self.truncation_m - spec.voxel_size_m, 1e-6)
         self.tsdf_m = torch.full(spec.shape, self.truncation_m, device=self.device, dtype=dtype)
@@ -102,7 +103,7 @@ class TsdfLayer:
     def integrate(self, depth_m: torch.Tensor | np.ndarray, intrinsics: PinholeIntrinsics,
                   world_T_camera: np.ndarray, pixel_mask: torch.Tensor | np.ndarray | None = None,
                   masked_mode: str = PIXELS_ALL, only_masked: bool = False) -> None:
-        """Fuse one depth image (no host synchronisation on CUDA).
+        """Fuse one depth image.
 
         Args:
             depth_m: (H, W) metres along the optical axis, 0 = no return.
@@ -118,34 +119,93 @@ class TsdfLayer:
         if (height, width) != (intrinsics.height, intrinsics.width):
             raise ValueError(f"depth image {width}x{height} does not match the intrinsics "
                              f"{intrinsics.width}x{intrinsics.height}")
-        camera_T_world = torch.as_tensor(invert_transform(np.asarray(world_T_camera, float)),
-                                         device=self.device, dtype=self.dtype)
-        # Dense, branch-free over all voxels (no host sync: the same code suits CUDA).
-        p_camera = torch.addmm(camera_T_world[:3, 3], self._centres, camera_T_world[:3, :3].T)
-        x, y, z = p_camera.unbind(dim=1)
+        if only_masked and pixel_mask is None:
+            return
+        camera_T_world = invert_transform(np.asarray(world_T_camera, float))
+        mask = None
+        if pixel_mask is not None:
+            mask = torch.as_tensor(pixel_mask, device=self.device)
+            if tuple(mask.shape) != (height, width):
+                raise ValueError(f"mask shape {tuple(mask.shape)} does not match the depth image "
+                                 f"({height}, {width})")
+            mask = mask.reshape(-1).bool()
+        lo, hi = self._frustum_index_box(intrinsics, world_T_camera)
+        if np.any(hi <= lo):
+            return
+        # On CPU, blocks below torch's parallel grain keep every op on one thread: cheap at
+        # this size and immune to a busy machine (a 2-thread barrier stalls when cores are
+        # oversubscribed). On CUDA the whole box is one block (one host sync: the culling).
+        count = int(np.prod(hi - lo))
+        block = count if self.device.type != "cpu" else _CPU_BLOCK
+        for start in range(0, count, block):
+            self._integrate_block(lo, hi - lo, start, min(start + block, count),
+                                  depth.reshape(-1), width, height, intrinsics, camera_T_world,
+                                  mask, masked_mode, only_masked)
+
+    def _frustum_index_box(self, intrinsics: PinholeIntrinsics, world_T_camera: np.ndarray
+                           ) -> tuple[np.ndarray, np.ndarray]:
+        """Voxel index box [lo, hi) that holds every voxel the camera can update."""
+        r = self.max_range_m
+        corners_camera = np.array([[(u - intrinsics.cx) / intrinsics.fx * r,
+                                    (v - intrinsics.cy) / intrinsics.fy * r, r]
+                                   for u in (-0.5, intrinsics.width - 0.5)
+                                   for v in (-0.5, intrinsics.height - 0.5)])
+        centre = np.asarray(world_T_camera, float)[:3, 3]
+        points = np.vstack([centre, transform_points(world_T_camera, corners_camera)])
+        lo_m = np.maximum(points.min(axis=0), centre - r)
+        hi_m = np.minimum(points.max(axis=0), centre + r)
+        origin, size = np.asarray(self.spec.origin_world_m), self.spec.voxel_size_m
+        shape = np.asarray(self.spec.shape)
+        lo = np.clip(np.floor((lo_m - origin) / size).astype(int), 0, shape)
+        hi = np.clip(np.ceil((hi_m - origin) / size).astype(int) + 1, 0, shape)
+        return lo, hi
+
+    def _integrate_block(self, box_lo: np.ndarray, box_shape: np.ndarray, start: int, stop: int,
+                         depth: torch.Tensor, width: int, height: int,
+                         intrinsics: PinholeIntrinsics, camera_T_world: np.ndarray,
+                         mask: torch.Tensor | None, masked_mode: str, only_masked: bool) -> None:
+        """Update voxels ``start:stop`` of the index box (x slowest, z fastest): project, cull
+        to the frustum and range, fuse the rest."""
+        local = torch.arange(start, stop, device=self.device)
+        nx, ny, nz = (int(n) for n in box_shape)
+        i = torch.div(local, ny * nz, rounding_mode="floor") + int(box_lo[0])
+        j = torch.div(local, nz, rounding_mode="floor") % ny + int(box_lo[1])
+        k = local % nz + int(box_lo[2])
+        _, grid_y, grid_z = self.spec.shape
+        flat = (i * grid_y + j) * grid_z + k
+        (ox, oy, oz), size = self.spec.origin_world_m, self.spec.voxel_size_m
+        cx, cy, cz = (n.to(self.dtype) * size + o for n, o in ((i, ox), (j, oy), (k, oz)))
+        (r00, r01, r02, t0), (r10, r11, r12, t1), (r20, r21, r22, t2) = \
+            camera_T_world[:3].tolist()  # Python scalars: no per-element tensor ops
+        x = cx * r00 + cy * r01 + cz * r02 + t0
+        y = cx * r10 + cy * r11 + cz * r12 + t1
+        z = cx * r20 + cy * r21 + cz * r22 + t2
         inv_z = 1.0 / torch.clamp(z, min=self.min_range_m)
         u = x * inv_z * intrinsics.fx + (intrinsics.cx + 0.5)  # +0.5: truncation rounds
         v = y * inv_z * intrinsics.fy + (intrinsics.cy + 0.5)
         valid = (z > self.min_range_m) & (u >= 0) & (u < width) & (v >= 0) & (v < height)
         valid &= (x * x + y * y + z * z) <= self.max_range_m ** 2
-        pixel = (v.clamp(0, height - 1).long() * width + u.clamp(0, width - 1).long())
-        measured = depth.reshape(-1)[pixel]
+        index = torch.nonzero(valid).squeeze(1)
+        # index_select / index_copy_ rather than advanced indexing: the latter goes parallel
+        # even for small tensors and stalls on a busy machine
+        pixel = v.index_select(0, index).long() * width + u.index_select(0, index).long()
+        z = z.index_select(0, index)
+        measured = depth.index_select(0, pixel)
         sdf = measured - z
-        update = valid & (measured >= self.min_range_m) & (sdf >= -self.truncation_m)
-        if pixel_mask is not None:
-            masked = torch.as_tensor(pixel_mask, device=self.device).reshape(-1)[pixel].bool()
+        update = (measured >= self.min_range_m) & (sdf >= -self.truncation_m)
+        if mask is not None:
+            masked = mask.index_select(0, pixel)
             if only_masked:
                 update &= masked
             if masked_mode == PIXELS_FREE_ONLY:
                 update &= ~masked | (sdf >= self.truncation_m)
-        elif only_masked:
-            return
         observed = torch.clamp(sdf, max=self.truncation_m)
         w_new = torch.clamp((observed + self.truncation_m) * self._drop_off_scale,
                             min=1e-3, max=1.0) * update
-        tsdf = self.tsdf_m.view(-1)
-        weight = self.weight.view(-1)
-        w_sum = weight + w_new
-        tsdf.copy_(torch.where(update, (tsdf * weight + observed * w_new) / w_sum.clamp(min=1e-6),
-                               tsdf))
-        weight.copy_(torch.clamp(w_sum, max=self.max_weight))
+        index = flat.index_select(0, index)
+        tsdf, weight = self.tsdf_m.view(-1), self.weight.view(-1)
+        w_old, t_old = weight.index_select(0, index), tsdf.index_select(0, index)
+        w_sum = w_old + w_new
+        tsdf.index_copy_(0, index, torch.where(update, (t_old * w_old + observed * w_new)
+                                               / w_sum.clamp(min=1e-6), t_old))
+        weight.index_copy_(0, index, torch.clamp(w_sum, max=self.max_weight))

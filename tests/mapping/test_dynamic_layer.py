@@ -6,8 +6,7 @@ import time
 
 import numpy as np
 import pytest
-from conftest import fuse, render_frames
-from mapping_scenes import Box, Plane, Scene, look_at
+from mapping_scenes import Box, Plane, Scene, fuse, look_at, render_frames
 
 from telekit.mapping.config import MapperConfig
 from telekit.mapping.esdf import occupancy_from_tsdf
@@ -17,7 +16,7 @@ TABLE = Box((0.9, 0.0, 0.2), (0.3, 0.35, 0.2))              # top at z = 0.40
 TARGET = Box((0.82, 0.0, 0.47), (0.04, 0.04, 0.07), rgba=(0.9, 0.1, 0.1, 1.0))
 WALL = Box((1.08, 0.0, 0.75), (0.03, 0.35, 0.35), rgba=(0.4, 0.4, 0.7, 1.0))
 SHAPES = (Plane(0.0), TABLE, TARGET, WALL)
-TARGET_INDEX = SHAPES.index(TARGET)
+TARGET_ID = SHAPES.index(TARGET) + 1  # segmentation ids are 1 + shape index
 GRASP_WORLD_M = np.array(TARGET.centre_m)
 APPROACH_START_WORLD_M = np.array([0.45, 0.0, 0.75])
 CONFIG = MapperConfig(workspace_min_world_m=(0.0, -0.8, -0.1),
@@ -33,7 +32,7 @@ def frames():
 
 
 def _masks(frames):
-    return [frame.segmentation == TARGET_INDEX for frame in frames]
+    return [frame.segmentation == TARGET_ID for frame in frames]
 
 
 def _approach(steps=20):
@@ -119,3 +118,33 @@ def test_background_publisher_swaps_snapshots(frames):
         second = publisher.latest
     assert second.version > first.version and second.stamp_s >= first.stamp_s
     assert publisher.published >= 2
+
+
+def test_publisher_error_is_raised_on_stop(frames, monkeypatch):
+    mapper = fuse(frames[:1], CONFIG)
+
+    def broken():
+        raise RuntimeError("ESDF failed")
+
+    monkeypatch.setattr(mapper, "publish", broken)
+    publisher = MapPublisher(mapper, rate_hz=50.0).start()
+    deadline = time.monotonic() + 30.0
+    while publisher.error is None and time.monotonic() < deadline:
+        time.sleep(0.01)
+    with pytest.raises(RuntimeError, match="ESDF failed"):
+        publisher.stop()
+
+
+def test_integrating_while_publishing_keeps_versions_increasing(frames):
+    mapper = fuse(frames[:1], CONFIG)
+    seen = []
+    with MapPublisher(mapper, rate_hz=200.0) as publisher:
+        masks = _masks(frames)
+        for i in range(6):
+            j = i % len(frames)
+            mapper.integrate(frames[j:j + 1], masks[j:j + 1])
+            if publisher.latest is not None:
+                seen.append(publisher.latest.version)
+    final = mapper.publish()
+    assert seen == sorted(seen) and final.version > max(seen, default=0)
+    assert final.query(np.array([[1.08, 0.25, 0.9]]))[0] < 0

@@ -61,6 +61,12 @@ def test_map_with_bounds_and_table_output(tmp_path):
     np.testing.assert_allclose(grid.origin_world_m, [0.25, -0.55, 0.05])
 
 
+def test_stride_uses_every_nth_frame(tmp_path):
+    result = _invoke("map", SAMPLE, "--out", tmp_path / "m.npz", "--stride", "3", "--json")
+    assert json.loads(result.output)["frames_per_camera"] == {"frontleft": 3, "frontright": 3,
+                                                              "hand": 3}
+
+
 def test_bench_map_json(tmp_path):
     result = _invoke("bench", "map", "--json", "--repeats", "2")
     data = json.loads(result.output)
@@ -69,5 +75,5 @@ def test_bench_map_json(tmp_path):
         assert data["timings_ms"][name]["median"] > 0
         assert data["timings_ms"][name]["p95"] >= data["timings_ms"][name]["median"]
     assert data["cameras"] == 3 and data["image_size"] == [320, 240]
-    assert data["workspace"]["shape"] == [40, 40, 30]
+    assert data["workspace"]["shape"] == [40, 40, 32]
     assert data["threads"]["torch"] == 2
