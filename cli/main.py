@@ -24,7 +24,6 @@ COMMAND_MODULES = (
     "telekit.cli.grounding",
     "telekit.cli.teleop",
     "telekit.cli.evaluation",
-    "telekit.cli.mapping",
 )
 
 
