@@ -31,8 +31,8 @@ CENTRE_BODY_M = np.array([0.62, 0.0, 0.42])  # in front of the robot, clear of p
 
 def free_motion_body_m(t_s: float, duration_s: float) -> np.ndarray:
     """Robot-space hand position of the free motion: slow sweeps, then fast reversals."""
-    fast = 2.2 if t_s > duration_s / 2 else 1.0
-    phase = 2 * np.pi * t_s * fast
+    speed_up = 1.8  # the second half runs this much faster (continuous phase)
+    phase = 2 * np.pi * (t_s + (speed_up - 1.0) * max(0.0, t_s - duration_s / 2))
     offset = np.array([0.08 * np.sin(0.11 * phase + 0.5),
                        0.24 * np.sin(0.09 * phase) + 0.04 * np.sin(0.31 * phase),
                        0.11 * np.sin(0.13 * phase + 1.0)])
