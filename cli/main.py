@@ -25,9 +25,11 @@ COMMAND_MODULES = (
     "telekit.cli.sim",
     "telekit.cli.spot",
     "telekit.cli.operator",
-    "telekit.cli.grounding",
     "telekit.cli.mapping",
     "telekit.cli.control",
+    "telekit.cli.grounding",
+    "telekit.cli.teleop",
+    "telekit.cli.evaluation",
 )
 
 
