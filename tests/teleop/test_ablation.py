@@ -4,8 +4,8 @@ import json
 
 import pytest
 from click.testing import CliRunner
-
 from telekit.cli.main import cli
+
 from telekit.errors import UserError
 from telekit.eval.ablation import AblationPlan, aggregate, plan_trials, wilson_interval
 
