@@ -5,12 +5,12 @@ description: a power drill on a box, a marked place zone on another box, traffic
 robot:
   base_position_m: [0.0, 0.0, 0.52]
   base_yaw_rad: 0.0
-  ready_pose_rad: {arm_sh0: 0.3, arm_sh1: -1.83, arm_el0: 2.566, arm_el1: 0.0, arm_wr0: -0.05, arm_wr1: 0.0}  # hand above the boxes, looking down
+  ready_pose_rad: {arm_sh0: 0.45, arm_sh1: -2.058, arm_el0: 3.017, arm_el1: 0.0, arm_wr0: -0.959, arm_wr1: 0.0}  # level hand facing the drill
 jitter:
   position_m: 0.03
   yaw_rad: 0.2
 zones:
-  place: {center_m: [0.85, -0.35, 0.40], size_m: [0.30, 0.30, 0.10]}
+  place: {center_m: [0.85, -0.35, 0.55], size_m: [0.30, 0.30, 0.10]}
 objects:
   - name: floor
     description: concrete floor
@@ -21,20 +21,20 @@ objects:
   - name: pick_box
     description: brown cardboard box
     role: structure
-    position_m: [0.85, 0.30, 0.20]
+    position_m: [0.85, 0.30, 0.275]
     shapes:
-      - {kind: box, size: [0.36, 0.36, 0.40], rgba: [0.62, 0.46, 0.28, 1]}
+      - {kind: box, size: [0.36, 0.36, 0.55], rgba: [0.62, 0.46, 0.28, 1]}
   - name: place_box
     description: brown cardboard box with a green mark on top
     role: structure
-    position_m: [0.85, -0.35, 0.20]
+    position_m: [0.85, -0.35, 0.275]
     shapes:
-      - {kind: box, size: [0.36, 0.36, 0.40], rgba: [0.62, 0.46, 0.28, 1]}
-      - {kind: box, size: [0.30, 0.30, 0.002], position_m: [0, 0, 0.201], rgba: [0.1, 0.7, 0.2, 1], collision: false}
+      - {kind: box, size: [0.36, 0.36, 0.55], rgba: [0.62, 0.46, 0.28, 1]}
+      - {kind: box, size: [0.30, 0.30, 0.002], position_m: [0, 0, 0.276], rgba: [0.1, 0.7, 0.2, 1], collision: false}
   - name: drill
     description: yellow and black cordless power drill
     role: target
-    position_m: [0.85, 0.30, 0.401]
+    position_m: [0.85, 0.30, 0.551]
     mass_kg: 1.6
     jitter: true
     shapes:

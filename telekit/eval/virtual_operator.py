@@ -286,6 +286,8 @@ class VirtualOperator:
                 self._enter("retreat", now)
         elif phase == "retreat":
             gesture = "none"
-        roll = self.grasp_roll_rad + st.roll_rad
+        # the claw is rolled for the grasp only once the reach toward the target has begun
+        preparing = st.phase in ("mode", "execute", "wait_autonomous", "open")
+        roll = (0.0 if preparing else self.grasp_roll_rad) + st.roll_rad
         return OperatorPose(hand_body_m=self._hand + self._tremor(now), gesture=gesture,
                             roll_rad=roll, phase=st.phase)

@@ -17,7 +17,7 @@ def test_scenes_are_data_with_roles_and_descriptions():
     assert all(o.description for o in valve.objects)
     pick = load_scene("pick")
     assert pick.object("drill").role == "target" and pick.object("drill").mass_kg > 1.0
-    assert pick.zones["place"].contains(np.array([0.85, -0.35, 0.42]))
+    assert pick.zones["place"].contains(np.array([0.85, -0.35, 0.57]))
 
 
 def test_jitter_is_seeded():
