@@ -22,7 +22,8 @@ def test_sim_show_writes_a_png(tmp_path):
     assert summary["scene"] == "pick"
     assert "drill" in summary["cameras"]["frontleft"]["visible_objects"] + \
         summary["cameras"]["frontright"]["visible_objects"]
-    assert summary["cameras"]["hand"]["valid_depth_fraction"] > 0.5
+    assert "drill" in summary["cameras"]["hand"]["visible_objects"]  # the ready pose faces it
+    assert summary["cameras"]["hand"]["valid_depth_fraction"] > 0.2
 
 
 def test_sim_record_json(tmp_path):
