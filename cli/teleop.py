@@ -1,4 +1,5 @@
-"""``telekit teleop``: the full teleoperation loop in simulation (``--sim``)."""
+"""``telekit teleop``: the full teleoperation loop in simulation (``--sim``) or on Spot
+(``--spot``)."""
 
 from __future__ import annotations
 
@@ -6,6 +7,7 @@ import json
 from pathlib import Path
 
 import click
+import numpy as np
 from rich.console import Console
 
 from telekit.errors import UserError
@@ -47,13 +49,27 @@ def _operator_source(spec: str, depth_constant: float | None):
 
 
 @click.command("teleop")
-@click.option("--sim", "use_sim", is_flag=True, required=True,
-              help="Run against the PyBullet testbed (the Spot backend is `telekit spot`).")
+@click.option("--sim", "use_sim", is_flag=True, help="Run against the PyBullet testbed.")
+@click.option("--spot", "use_spot", is_flag=True,
+              help="Run against a Spot through the Spot SDK (wall clock, real cameras).")
+@click.option("--hostname", default=None, help="--spot: robot address (else $SPOT_HOSTNAME or "
+                                               "$BOSDYN_HOSTNAME); credentials from the SDK's "
+                                               "BOSDYN_CLIENT_USERNAME/PASSWORD.")
+@click.option("--dry-run", is_flag=True, help="--spot: connect and stream state and images, "
+                                              "run the loop, never send a motion command.")
+@click.option("--synthetic", is_flag=True, help="--spot: the offline synthetic Spot stand-in "
+                                                "(no robot needed; for checking the wiring).")
+@click.option("--base-url", default=None, help="--spot: OpenAI-compatible VLM endpoint for "
+                                               "grounding --prompt (e.g. http://host:8000/v1).")
+@click.option("--model", "vlm_model", default=None, help="--spot: VLM model name.")
+@click.option("--api-key-env", default="OPENAI_API_KEY", show_default=True,
+              help="--spot: environment variable holding the endpoint's API key.")
 @click.option("--task", type=click.Choice(["valve", "pick"]), default="valve", show_default=True,
               help="valve: grasp the wheel and turn it ≥ 90°; pick: move the drill to the zone.")
-@click.option("--operator", "operator_spec", default="virtual", show_default=True,
-              help="virtual (the modelled person), camera (a RealSense in front of you), "
-                   "recording:DIR (an operator RGB-D recording), or any `telekit track` SOURCE.")
+@click.option("--operator", "operator_spec", default=None,
+              help="virtual (the modelled person; --sim default), camera (a RealSense in front "
+                   "of you; --spot default), recording:DIR (an operator RGB-D recording), or any "
+                   "`telekit track` SOURCE.")
 @click.option("--prompt", default=None, help="Free-text target (default: the task's, e.g. "
                                              "'wheel valve').")
 @click.option("--no-collision", is_flag=True, help="Ablation: no self/environment collision "
@@ -75,22 +91,31 @@ def _operator_source(spec: str, depth_constant: float | None):
               default=None, help="Folder for the session files (cycles.csv, events.json, "
                                  "summary.json, maps/, cameras/).")
 @click.option("--json", "as_json", is_flag=True, help="Print the session summary as JSON.")
-def teleop(use_sim: bool, task: str, operator_spec: str, prompt: str | None, no_collision: bool,
-           no_assist: bool, autonomous: bool, map_source: str, duration_s: float, seed: int,
+def teleop(use_sim: bool, use_spot: bool, hostname: str | None, dry_run: bool, synthetic: bool,
+           base_url: str | None, vlm_model: str | None, api_key_env: str, task: str,
+           operator_spec: str | None, prompt: str | None, no_collision: bool, no_assist: bool,
+           autonomous: bool, map_source: str, duration_s: float, seed: int,
            depth_constant: float | None, gui: bool, record_dir: Path | None,
            as_json: bool) -> None:
-    """Teleoperate the simulated arm: operator → grounding → map → potential field → MPPI.
+    """Teleoperate the arm: operator → grounding → map → potential field → MPPI → robot.
 
-    The summary reports success or the failure cause (contact, missed_grasp, timeout), the
-    contacts, the simulated and wall durations, the tool's minimum clearance to structure (m),
-    the grasp-frame error (m) and the controller's solve time (ms).
+    With --sim the summary reports success or the failure cause (contact, missed_grasp,
+    timeout), the contacts, the simulated and wall durations, the tool's minimum clearance to
+    structure (m), the grasp-frame error (m) and the controller's solve time (ms).
     """
     import torch
 
+    torch.set_num_threads(1)
+    if use_sim == use_spot:
+        raise UserError("give exactly one of --sim and --spot")
+    if use_spot:
+        _teleop_spot(hostname, dry_run, synthetic, base_url, vlm_model, api_key_env,
+                     operator_spec or "camera", prompt, duration_s, depth_constant, as_json)
+        return
     from telekit.eval.trial import TrialSpec, run_trial
     from telekit.session_record import SessionRecorder
 
-    torch.set_num_threads(1)
+    operator_spec = operator_spec or "virtual"
     condition = _condition(no_collision, no_assist, autonomous)
     recorder = SessionRecorder(record_dir) if record_dir is not None else None
     frames = None if operator_spec == "virtual" else _operator_source(operator_spec,
@@ -118,6 +143,55 @@ def teleop(use_sim: bool, task: str, operator_spec: str, prompt: str | None, no_
         console.print(f"  minimum tool clearance to structure {result.min_clearance_m:.3f} m")
     for stamp, text in result.events:
         console.print(f"  {stamp:6.2f} s  {text}")
+
+
+def _teleop_spot(hostname: str | None, dry_run: bool, synthetic: bool, base_url: str | None,
+                 vlm_model: str | None, api_key_env: str, operator_spec: str,
+                 prompt: str | None, duration_s: float, depth_constant: float | None,
+                 as_json: bool) -> None:
+    from telekit.robot.safety import SafetyConfig, SafetyMonitor
+    from telekit.robot.spot import SpotConfig, SpotRobot, connect_spot
+    from telekit.spot_session import run_robot_session
+
+    grounder = None
+    if prompt:
+        if not (base_url and vlm_model):
+            raise UserError("--prompt on --spot needs a VLM endpoint: --base-url URL --model NAME")
+        from telekit.grounding.detection import GROUNDERS
+
+        grounder = GROUNDERS.make("openai", base_url=base_url, model=vlm_model,
+                                  api_key_env=api_key_env)
+    if operator_spec == "virtual":
+        raise UserError("--operator virtual needs the simulator's scene: use --sim")
+    frames = _operator_source(operator_spec, depth_constant)
+    safety = SafetyMonitor(SafetyConfig())
+    config = SpotConfig(hostname=hostname, dry_run=dry_run)
+    if synthetic:
+        from telekit.robot.spot_synthetic import SyntheticSpotTransport
+
+        robot = SpotRobot(SyntheticSpotTransport(), config, safety=safety)
+    else:
+        robot = connect_spot(config, safety=safety,
+                             confirm=lambda question: click.confirm(question, default=False))
+    with robot:
+        robot.prepare()
+        try:
+            log = run_robot_session(robot, safety, frames, duration_s, prompt, grounder,
+                                    advance=robot.transport.sleep_s)
+        except KeyboardInterrupt:
+            click.echo("interrupted: arm frozen, lease returned", err=True)
+            raise SystemExit(130) from None
+    solve = [c.solve_ms for c in log.cycles if c.status != "hold"] or [0.0]
+    summary = {"backend": "spot-synthetic" if synthetic else "spot", "dry_run": dry_run,
+               "cycles": len(log.cycles), "holds": log.holds,
+               "controller_ms": {"median": round(float(np.median(solve)), 3),
+                                 "p95": round(float(np.percentile(solve, 95)), 3)},
+               "safety": safety.reason, "events": [[round(t, 2), e] for t, e in log.events]}
+    if as_json:
+        click.echo(json.dumps(summary))
+    else:
+        click.echo(f"{summary['cycles']} control cycles, holds {summary['holds']}, "
+                   f"safety: {summary['safety'] or 'ok'}")
 
 
 COMMANDS = [("", teleop)]

@@ -133,6 +133,7 @@ class TeleopLoop:
         self._autonomous_since_s: float | None = None
         self._hold_q: np.ndarray | None = None
         self._gripper_command: float | None = None
+        self._last_status = "ok"
         self.controller.set_body_pose(robot.world_T_body())
         if grounding is not None and config.prompt:
             grounding.request(config.prompt)
@@ -237,8 +238,13 @@ class TeleopLoop:
             self._hold_q = None
             out = self.controller.step(joint_state, now)
             if out.status != "ok":
-                self.log.holds[out.reason] = self.log.holds.get(out.reason, 0) + 1
-                self.log.event(now, f"controller {out.status}: {out.reason}")
+                kind = "solve over budget" if out.status == "overrun" else out.reason
+                self.log.holds[f"{out.status}: {kind}"] = \
+                    self.log.holds.get(f"{out.status}: {kind}", 0) + 1
+            if out.status != self._last_status:
+                self.log.event(now, f"controller {out.status}" +
+                               (f": {out.reason}" if out.reason else ""))
+                self._last_status = out.status
         if out.position_rad is not None:
             self.robot.command_joint_positions(out.position_rad, out.velocity_rad_s)
         p_tool = self._world_T_tool()[:3, 3].copy()

@@ -1,0 +1,34 @@
+"""`telekit teleop --spot`: the same loop behind SpotRobot (offline synthetic Spot)."""
+
+import json
+
+import pytest
+from click.testing import CliRunner
+
+from telekit.cli.main import cli
+
+pytestmark = pytest.mark.sim
+
+
+def test_teleop_spot_runs_the_loop_on_the_synthetic_robot():
+    result = CliRunner().invoke(cli, ["teleop", "--spot", "--synthetic", "--operator", "synthetic",
+                                      "--duration", "1.5", "--dry-run", "--json"])
+    assert result.exit_code == 0, result.output
+    summary = json.loads(result.output.strip().splitlines()[-1])
+    assert summary["backend"] == "spot-synthetic" and summary["dry_run"] is True
+    assert summary["cycles"] == 75  # 1.5 s at 50 Hz on the robot's clock
+    assert summary["safety"] == ""
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--spot", "--hostname", "no-such-robot.invalid", "--operator", "synthetic", "--dry-run"],
+     "cannot reach Spot"),
+    (["--spot", "--synthetic", "--operator", "virtual"], "--operator virtual"),
+    (["--spot", "--synthetic", "--operator", "synthetic", "--prompt", "valve"], "--base-url"),
+    (["--task", "valve"], "exactly one of --sim and --spot"),
+])
+def test_teleop_spot_mistakes_are_clear_errors(args, message):
+    result = CliRunner().invoke(cli, ["teleop", *args, "--duration", "1"])
+    assert result.exit_code != 0
+    assert message in result.output
+    assert "Traceback" not in result.output
