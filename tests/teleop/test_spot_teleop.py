@@ -4,7 +4,6 @@ import json
 
 import pytest
 from click.testing import CliRunner
-
 from telekit.cli.main import cli
 
 pytestmark = pytest.mark.sim
