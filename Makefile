@@ -20,6 +20,7 @@ $(STAMP): pyproject.toml Makefile
 install: $(STAMP)
 
 demo: $(STAMP)
+	$(VENV)/bin/telekit teleop --sim --task valve --duration 40
 	$(VENV)/bin/telekit sim show --scene valve --out demo_valve.png
 
 test: $(STAMP)
