@@ -222,11 +222,12 @@ def run_trial(spec: TrialSpec, robot: SimRobot | None = None,
                           fixed_field=fixed, grounding=grounding,
                           on_cycle=lambda record: monitor.update().outcome is not None,
                           on_perception=on_perception)
+        # the true grasp points before anything moved ({G} latches before the grasp)
+        true_grasp = robot.catalog.affordance_points_world_m(
+            robot.scene_body(task.target).info.object_id)
         log = loop.run(spec.duration_s)
         status = monitor.status
         outcome = status.outcome or "timeout"
-        true_grasp = robot.catalog.affordance_points_world_m(
-            robot.scene_body(task.target).info.object_id)
         grasp_error = None
         grasps = [c.grasp_world_m for c in log.cycles if c.grasp_world_m is not None]
         if grasps and len(true_grasp):
