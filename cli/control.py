@@ -60,10 +60,13 @@ def bench_mppi_command(device: str, particles: int, horizon: int, repeats: int, 
               help="Write a PNG of signed distance [m] over time [s].")
 @click.option("--threads", type=int, default=2, show_default=True,
               help="torch CPU threads (count).")
+@click.option("--map", "map_source", type=click.Choice(["truth", "live"]), default="truth",
+              show_default=True, help="truth: the scene's exact distance field; live: the "
+                                      "TSDF/ESDF built from the robot cameras at 2 Hz.")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON (distances in m).")
 def eval_clearance_command(device: str, config_path: str | None, plot_path: str | None,
-                           threads: int, as_json: bool) -> None:
-    """The paper's collision sweep into the traffic cones (valve scene, ground-truth map)."""
+                           threads: int, map_source: str, as_json: bool) -> None:
+    """The paper's collision sweep into the traffic cones (valve scene)."""
     import torch
 
     from telekit.control.clearance import plot_clearance, run_clearance
@@ -76,14 +79,16 @@ def eval_clearance_command(device: str, config_path: str | None, plot_path: str 
     torch.set_num_threads(threads)
     if plot_path is not None and not plot_path.lower().endswith(".png"):
         raise UserError(f"--plot {plot_path}: the plot is a PNG, give a .png path")
-    result = run_clearance(load_controller_config(config_path), device=device)
+    result = run_clearance(load_controller_config(config_path), device=device,
+                           map_source=map_source)
     if plot_path is not None:
         plot_clearance(result, plot_path)
     summary = result.summary()
     if as_json:
         click.echo(json.dumps(summary))
         return
-    table = Table(title="Clearance sweep (valve scene, signed distance to the nearest cone)")
+    table = Table(title=f"Clearance sweep (valve scene, {map_source} map, signed distance to "
+                        "the nearest cone)")
     for column in ("metric", "telekit", "paper"):
         table.add_column(column)
     for key in ("command_min_signed_distance_m", "wrist_min_distance_m", "hand_min_distance_m",

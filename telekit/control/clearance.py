@@ -18,7 +18,9 @@ import numpy as np
 
 from telekit.control.config import ControllerConfig
 from telekit.control.controller import ArmController
+from telekit.errors import UserError
 from telekit.geometry.primitives import union_sdf
+from telekit.robot.interface import CAMERA_NAMES
 
 __all__ = ["ClearanceResult", "sweep_command_world", "run_clearance", "plot_clearance"]
 
@@ -70,6 +72,7 @@ class ClearanceResult:
     command_distance_m: np.ndarray
     wrist_distance_m: np.ndarray
     hand_distance_m: np.ndarray
+    map_source: str = "truth"  #: the distance field the controller used: "truth" or "live"
 
     def summary(self) -> dict:
         """JSON-ready metrics (no series)."""
@@ -85,16 +88,24 @@ class ClearanceResult:
             "solve_ms": {k: round(v, 2) for k, v in self.solve_ms.items()},
             "holds": self.holds,
             "duration_s": self.duration_s,
+            "map": self.map_source,
             "paper": {"command_min_signed_distance_m": -0.06, "wrist_min_distance_m": 0.19,
                       "hand_min_distance_m": 0.18, "contacts": 0},
         }
 
 
 def run_clearance(config: ControllerConfig | None = None, device: str = "cpu",
-                  voxel_size_m: float = 0.05) -> ClearanceResult:
+                  voxel_size_m: float = 0.05, map_source: str = "truth") -> ClearanceResult:
     """Run the sweep in simulated time (the wall-time budget is off: results are
-    deterministic whatever the machine's load)."""
+    deterministic whatever the machine's load).
+
+    ``map_source``: "truth" gives the controller the scene's exact distance field; "live" the
+    TSDF/ESDF the mapper builds from the three robot cameras at 2 Hz during the sweep.
+    """
     from telekit.sim.sim_robot import SimRobot
+
+    if map_source not in ("truth", "live"):
+        raise UserError(f"--map {map_source!r}: expected truth or live")
 
     config = config or ControllerConfig()
     config = config.replace(safety=dataclasses.replace(config.safety, cycle_budget_s=None))
@@ -102,6 +113,12 @@ def run_clearance(config: ControllerConfig | None = None, device: str = "cpu",
     with SimRobot("valve") as robot:
         cones = [p for p in robot.primitives if p.label in CONES]
         grid = robot.ground_truth_distance_grid(voxel_size_m=voxel_size_m)
+        mapper = None
+        if map_source == "live":
+            from telekit.mapping.config import MapperConfig
+            from telekit.mapping.mapper import Mapper
+
+            mapper = Mapper(MapperConfig(voxel_size_m=voxel_size_m))
         controller = ArmController(config, robot.model, device=device,
                                    world_T_body=robot.world_T_body())
         series = {"t": [], "command": [], "wrist": [], "hand": [], "error": []}
@@ -110,8 +127,12 @@ def run_clearance(config: ControllerConfig | None = None, device: str = "cpu",
         for k in range(steps):
             now = robot.now_s()
             if k % max(1, int(round(0.5 / dt))) == 0:  # the mapper publishes at 2 Hz
-                controller.set_distance_field(dataclasses.replace(grid, stamp_s=now,
-                                                                  version=k))
+                if mapper is None:
+                    controller.set_distance_field(dataclasses.replace(grid, stamp_s=now,
+                                                                      version=k))
+                else:
+                    mapper.integrate([robot.capture(c) for c in CAMERA_NAMES])
+                    controller.set_distance_field(mapper.publish())
             command = sweep_command_world(now)
             controller.set_reference_world(command, 0.0)
             out = controller.step(robot.joint_state(), now)
@@ -146,7 +167,8 @@ def run_clearance(config: ControllerConfig | None = None, device: str = "cpu",
         final_tracking_error_m=float(error[-1]),
         solve_ms={"median": float(np.median(solve)), "p95": float(np.percentile(solve, 95))},
         holds=holds, duration_s=round(float(t[-1]), 3), time_s=t, command_distance_m=command_d,
-        wrist_distance_m=np.array(series["wrist"]), hand_distance_m=np.array(series["hand"]))
+        wrist_distance_m=np.array(series["wrist"]), hand_distance_m=np.array(series["hand"]),
+        map_source=map_source)
 
 
 def plot_clearance(result: ClearanceResult, path: str | Path) -> None:

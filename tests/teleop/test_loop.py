@@ -98,3 +98,13 @@ def test_teleop_cli_valve_completes_headless(tmp_path):
         assert key in summary
     assert (tmp_path / "cycles.csv").is_file() and (tmp_path / "summary.json").is_file()
     assert any((tmp_path / "maps").iterdir())
+
+
+def test_clearance_sweep_with_the_live_map_never_touches_a_cone():
+    from telekit.control.clearance import run_clearance
+
+    result = run_clearance(map_source="live")
+    summary = result.summary()
+    assert summary["map"] == "live" and summary["contacts"] == 0
+    assert summary["command_min_signed_distance_m"] <= -0.06  # the command goes into the cone
+    assert summary["hand_min_distance_m"] > 0.05 and summary["wrist_min_distance_m"] > 0.15
