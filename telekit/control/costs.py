@@ -176,7 +176,28 @@ class SmoothnessCost:
         return self.config.weight_acceleration * acceleration + self.config.weight_jerk * jerk
 
 
-class SelfCollisionCost:
+class _SphereCost:
+    """What both collision costs share: buffered sphere radii and, per sphere link, a bounding
+    ball used for exact culling (centre in the link frame, radius)."""
+
+    def __init__(self, model: RobotModel, links: tuple[str, ...], device: torch.device,
+                 dtype: torch.dtype) -> None:
+        spheres = model.spheres
+        self._radii_m = spheres.radii_m + spheres.buffer_m
+        self._as_t = lambda a: torch.as_tensor(np.asarray(a), dtype=dtype, device=device)
+        self._radius = self._as_t(self._radii_m).view(-1, 1)
+        self._arm_links, self._links, centres, bounds = link_bounding_balls(model)
+        self._link_fk_index = torch.as_tensor([links.index(n) for n in self._arm_links],
+                                              device=device)
+        self._bound_centre_link = self._as_t(centres)  # (L, 3) in each link's frame
+        self._bound_radius = self._as_t(bounds)  # (L,)
+
+    def _bound_centres(self, body_r_link: torch.Tensor, p_link: torch.Tensor) -> torch.Tensor:
+        """(L, 3, M) body-frame centres of the links' bounding balls."""
+        return p_link + (body_r_link * self._bound_centre_link[:, None, :, None]).sum(2)
+
+
+class SelfCollisionCost(_SphereCost):
     """(iv-a) Smoothed penetration of checked sphere pairs and of arm spheres in body boxes.
 
     Sphere radii include the model's buffer. Body boxes come from the URDF's collision
@@ -191,15 +212,11 @@ class SelfCollisionCost:
 
     def __init__(self, config: SelfCollisionCostConfig, model: RobotModel,
                  links: tuple[str, ...], device: torch.device, dtype: torch.dtype) -> None:
+        super().__init__(model, links, device, dtype)
         self.config = config
         spheres = model.spheres
-        radii = spheres.radii_m + spheres.buffer_m
-        as_t = lambda a: torch.as_tensor(np.asarray(a), dtype=dtype, device=device)  # noqa: E731
-        self._radius = as_t(radii).view(-1, 1)
-        arm_links, slices, centres, bounds = link_bounding_balls(model)
-        self._link_fk_index = torch.as_tensor([links.index(n) for n in arm_links], device=device)
-        self._bound_centre_link = as_t(centres)  # (L, 3) in each link's frame
-        self._bound_radius = as_t(bounds)  # (L,)
+        radii, as_t = self._radii_m, self._as_t
+        arm_links, slices = self._arm_links, self._links
         self._groups = []  # (link a, link b, sphere slice a, sphere slice b, radius sums)
         pairs = {tuple(p) for p in spheres.self_collision_pairs().tolist()}
         ranges = dict(zip(arm_links, slices, strict=True))
@@ -237,7 +254,7 @@ class SelfCollisionCost:
         """(M,) unweighted cost of M states: spheres (S, 3, M), and the arm links' poses
         (L, 3, 3, M), (L, 3, M) in the model's sphere-link order."""
         eta = self.config.activation_m
-        centre = p_link + (body_r_link * self._bound_centre_link[:, None, :, None]).sum(2)
+        centre = self._bound_centres(body_r_link, p_link)
         cost = torch.zeros(p.shape[-1], dtype=p.dtype, device=p.device)
         for a, b, rows_a, rows_b, radius in self._groups:
             bound = (centre[a] - centre[b]).square().sum(0).sqrt()
@@ -284,7 +301,7 @@ class SelfCollisionCost:
         return self.config.weight * _spread(cost, n, h, k)
 
 
-class WorldCollisionCost:
+class WorldCollisionCost(_SphereCost):
     """(iv-b) Σ_spheres smoothed_penetration(ESDF(c) − r − buffer) against the distance field.
 
     Exact culling: each link's bounding ball is queried first; a link whose ball is provably
@@ -294,17 +311,9 @@ class WorldCollisionCost:
 
     def __init__(self, config: WorldCollisionCostConfig, model: RobotModel,
                  links: tuple[str, ...], device: torch.device, dtype: torch.dtype) -> None:
+        super().__init__(model, links, device, dtype)
         self.config = config
-        spheres = model.spheres
-        radii = spheres.radii_m + spheres.buffer_m
-        as_t = lambda a: torch.as_tensor(np.asarray(a), dtype=dtype, device=device)  # noqa: E731
-        self._radius = as_t(radii).view(-1, 1)
         self._stride = config.horizon_stride
-        link_names, self._links, centres, bounds = link_bounding_balls(model)
-        self._link_fk_index = torch.as_tensor([links.index(n) for n in link_names],
-                                              device=device)
-        self._bound_centre_link = as_t(centres)
-        self._bound_radius = as_t(bounds)
 
     def distances(self, p_spheres_body_m: torch.Tensor, world_R_body: torch.Tensor,
                   p_body_world_m: torch.Tensor, field: TorchGridDistance) -> torch.Tensor:
@@ -316,7 +325,7 @@ class WorldCollisionCost:
                    field: TorchGridDistance) -> torch.Tensor:
         """(M,) unweighted cost of M states (spheres (S, 3, M), sphere links' poses)."""
         eta = self.config.activation_m
-        centre = p_link + (body_r_link * self._bound_centre_link[:, None, :, None]).sum(2)
+        centre = self._bound_centres(body_r_link, p_link)
         bound = field.lower_bound_body(centre, self._bound_radius, world_R_body, p_body_world_m)
         near_mask = bound < eta  # (L, M)
         cost = torch.zeros(p.shape[-1], dtype=p.dtype, device=p.device)
