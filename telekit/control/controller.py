@@ -28,11 +28,11 @@ import torch
 
 from telekit.control.assist import potential_field
 from telekit.control.config import ControllerConfig
-from telekit.control.distance import TorchGridDistance
 from telekit.control.mppi import MPPI
 from telekit.control.rollout import ArmRollout, RolloutGoal, integrate
 from telekit.geometry.distance_grid import DistanceGrid
 from telekit.geometry.transforms import invert_transform, transform_points
+from telekit.mapping.query import TorchDistanceField
 from telekit.robot.interface import JointState
 from telekit.robot.model import RobotModel, load_robot_model
 
@@ -94,7 +94,7 @@ class ArmController:
         self._lower = self.model.joint_lower_rad
         self._upper = self.model.joint_upper_rad
         self._vmax = self.rollout.max_velocity_rad_s
-        self._field: TorchGridDistance | None = None
+        self._field: TorchDistanceField | None = None
         self._p_reference_body: np.ndarray | None = None
         self._roll_rad = 0.0
         self._p_grasp_world: np.ndarray | None = None
@@ -117,7 +117,7 @@ class ArmController:
 
     def set_distance_field(self, grid: DistanceGrid) -> None:
         """Replace the environment snapshot (takes effect from the next ``step``)."""
-        self._field = TorchGridDistance(grid, self.device, self.dtype)
+        self._field = TorchDistanceField.from_grid(grid, self.device, self.dtype)
 
     def set_reference(self, p_target_body_m: np.ndarray, roll_rad: float = 0.0) -> None:
         """Operator reference p_t (tool position, body frame) and gripper roll φ."""
@@ -163,7 +163,7 @@ class ArmController:
         self._last_valid_q = q.copy()
         if self._field is None:
             return self._hold("no distance field", q, now_s)
-        age = now_s - self._field.grid.stamp_s
+        age = now_s - self._field.stamp_s
         if age > self.config.safety.max_field_age_s:
             return self._hold(f"distance field is {age:.2f} s old (limit "
                               f"{self.config.safety.max_field_age_s:.2f} s)", q, now_s)
@@ -202,7 +202,7 @@ class ArmController:
         self._last_tracked = target
         return ControlOutput(position_rad=clipped, velocity_rad_s=velocity, status=status,
                              reason=reason, mode=self._mode, p_reference_body_m=target,
-                             solve_time_s=solve_time, field_version=self._field.grid.version,
+                             solve_time_s=solve_time, field_version=self._field.version,
                              stamp_s=now_s)
 
     # ----------------------------------------------------------------- helpers
@@ -244,7 +244,7 @@ class ArmController:
 
     def _hold(self, reason: str, q: np.ndarray | None, now_s: float) -> ControlOutput:
         self.reset()
-        field_version = None if self._field is None else self._field.grid.version
+        field_version = None if self._field is None else self._field.version
         position = None if q is None else np.clip(q, self._lower, self._upper)
         velocity = None if q is None else np.zeros(6)
         return ControlOutput(position_rad=position, velocity_rad_s=velocity, status="hold",

@@ -21,8 +21,8 @@ from telekit.control.config import (
     TrackingCostConfig,
     WorldCollisionCostConfig,
 )
-from telekit.control.distance import TorchGridDistance
 from telekit.control.kinematics import KinematicsOutput
+from telekit.mapping.query import TorchDistanceField
 from telekit.robot.model import RobotModel, urdf_collision_shapes
 
 __all__ = [
@@ -53,7 +53,7 @@ class RolloutState:
     roll_target_rad: float
     world_R_body: torch.Tensor
     p_body_world_m: torch.Tensor
-    field: TorchGridDistance
+    field: TorchDistanceField
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -305,7 +305,7 @@ class WorldCollisionCost(_SphereCost):
     """(iv-b) Σ_spheres smoothed_penetration(ESDF(c) − r − buffer) against the distance field.
 
     Exact culling: each link's bounding ball is queried first; a link whose ball is provably
-    farther than the activation distance (``TorchGridDistance.lower_bound_body``) costs zero
+    farther than the activation distance (``TorchDistanceField.lower_bound_body``) costs zero
     and its spheres are not queried for that state.
     """
 
@@ -316,13 +316,13 @@ class WorldCollisionCost(_SphereCost):
         self._stride = config.horizon_stride
 
     def distances(self, p_spheres_body_m: torch.Tensor, world_R_body: torch.Tensor,
-                  p_body_world_m: torch.Tensor, field: TorchGridDistance) -> torch.Tensor:
+                  p_body_world_m: torch.Tensor, field: TorchDistanceField) -> torch.Tensor:
         """(S, M) signed distance of every sphere surface (centres (S, 3, M)) to the world."""
         return field.distance_body(p_spheres_body_m, world_R_body, p_body_world_m) - self._radius
 
     def state_cost(self, p: torch.Tensor, body_r_link: torch.Tensor, p_link: torch.Tensor,
                    world_R_body: torch.Tensor, p_body_world_m: torch.Tensor,
-                   field: TorchGridDistance) -> torch.Tensor:
+                   field: TorchDistanceField) -> torch.Tensor:
         """(M,) unweighted cost of M states (spheres (S, 3, M), sphere links' poses)."""
         eta = self.config.activation_m
         centre = self._bound_centres(body_r_link, p_link)

@@ -21,8 +21,8 @@ from telekit.control.costs import (
     TrackingCost,
     WorldCollisionCost,
 )
-from telekit.control.distance import TorchGridDistance
 from telekit.control.kinematics import TorchKinematics
+from telekit.mapping.query import TorchDistanceField
 from telekit.robot.interface import GRIPPER_JOINT
 from telekit.robot.model import RobotModel
 
@@ -48,7 +48,7 @@ class RolloutGoal:
     gripper_rad: float  #: finger joint angle (fixed over the horizon)
     world_R_body: torch.Tensor  #: (3, 3)
     p_body_world_m: torch.Tensor  #: (3,)
-    field: TorchGridDistance
+    field: TorchDistanceField
 
 
 class ArmRollout:

@@ -79,10 +79,7 @@ class TorchDistanceField:
     def distance(self, points_world_m: torch.Tensor) -> torch.Tensor:
         """Trilinear signed distance (...,) at (..., 3) world points."""
         c, (tx, ty, tz), inside, batch = self._cells(points_world_m)
-        cx = c[:4] + (c[4:] - c[:4]) * tx                  # (4, N): corners (y, z) after x
-        cxy = cx[:2] + (cx[2:] - cx[:2]) * ty              # (2, N): corners z after y
-        d = cxy[0] + (cxy[1] - cxy[0]) * tz
-        return torch.where(inside, d, self.outside_m).reshape(batch)
+        return torch.where(inside, self._trilinear(c, tx, ty, tz), self.outside_m).reshape(batch)
 
     def distance_and_gradient(self, points_world_m: torch.Tensor
                               ) -> tuple[torch.Tensor, torch.Tensor]:
@@ -101,14 +98,63 @@ class TorchDistanceField:
         grad = torch.where(inside[:, None], grad, 0.0).reshape(*batch, 3)
         return d, grad
 
+    def distance_body(self, points_body_m: torch.Tensor, world_R_body: torch.Tensor,
+                      p_body_world_m: torch.Tensor) -> torch.Tensor:
+        """Trilinear signed distance (S, M) at batch-last (S, 3, M) points given in a frame
+        posed at (R, p) in the world (the controller's layout: contiguous (S, M) planes)."""
+        g = self._index_planes(points_body_m, world_R_body, p_body_world_m)
+        c, (tx, ty, tz), inside = self._cells_of(g.reshape(3, -1))
+        return torch.where(inside, self._trilinear(c, tx, ty, tz),
+                           self.outside_m).view(g.shape[1:])
+
+    def lower_bound_body(self, centres_body_m: torch.Tensor, radii_m: torch.Tensor,
+                         world_R_body: torch.Tensor, p_body_world_m: torch.Tensor
+                         ) -> torch.Tensor:
+        """Lower bound (S, M) of the distance anywhere within ``radii_m`` (S,) of the (S, 3, M)
+        centres (batch-last, in the frame posed at (R, p)).
+
+        Trilinear interpolation of a 1-Lipschitz distance has per-axis slopes ≤ 1, hence is
+        √3-Lipschitz: d(x) ≥ d(c) − √3 r. Balls that leave the grid get −inf (the field jumps
+        to ``outside_m`` there, so no bound holds).
+        """
+        g = self._index_planes(centres_body_m, world_R_body, p_body_world_m)
+        margin = (radii_m / self.voxel_size_m).view(1, -1, 1)
+        inside = ((g >= margin - 1e-6) & (g <= self._upper.view(3, 1, 1) - margin + 1e-6)
+                  ).all(dim=0)
+        c, (tx, ty, tz), _ = self._cells_of(g.reshape(3, -1))
+        bound = self._trilinear(c, tx, ty, tz).view(g.shape[1:]) - 3 ** 0.5 * radii_m.view(-1, 1)
+        return torch.where(inside, bound, -torch.inf)
+
+    def _index_planes(self, points: torch.Tensor, world_R_body: torch.Tensor,
+                      p_body_world_m: torch.Tensor) -> torch.Tensor:
+        """(3, S, M) grid index coordinates g = (R x + p − origin) / voxel of (S, 3, M) points."""
+        a = world_R_body / self.voxel_size_m
+        b = (p_body_world_m - self.origin_world_m) / self.voxel_size_m
+        x, y, z = points.unbind(1)
+        return torch.stack([a[k, 0] * x + a[k, 1] * y + a[k, 2] * z + b[k] for k in range(3)])
+
+    @staticmethod
+    def _trilinear(c: torch.Tensor, tx: torch.Tensor, ty: torch.Tensor, tz: torch.Tensor
+                   ) -> torch.Tensor:
+        cx = c[:4] + (c[4:] - c[:4]) * tx                  # (4, N): corners (y, z) after x
+        cxy = cx[:2] + (cx[2:] - cx[:2]) * ty              # (2, N): corners z after y
+        return cxy[0] + (cxy[1] - cxy[0]) * tz
+
     def _cells(self, points_world_m: torch.Tensor
                ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Size]:
         """Corner samples (8, N), offsets in the cell (3, N), inside mask (N,), batch shape."""
         points = torch.as_tensor(points_world_m, device=self.sdf_m.device, dtype=self.sdf_m.dtype)
         batch = points.shape[:-1]
-        g = (points.reshape(-1, 3) - self.origin_world_m) / self.voxel_size_m
-        inside = ((g >= -1e-6) & (g <= self._upper + 1e-6)).all(dim=-1)  # round-off at faces
-        i0 = torch.minimum(torch.floor(g).detach().clamp(min=0), self._upper_cell)
-        t = torch.clamp(g - i0, 0.0, 1.0).T.contiguous()
-        cell = (i0.long() * self._cell_strides).sum(dim=-1)
-        return self._packed.index_select(1, cell), t, inside, batch
+        g = ((points.reshape(-1, 3) - self.origin_world_m) / self.voxel_size_m).T
+        return (*self._cells_of(g), batch)
+
+    def _cells_of(self, g: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """Corner samples (8, N), offsets in the cell (3, N) and inside mask (N,) of (3, N)
+        grid index coordinates."""
+        upper = self._upper.view(3, 1)
+        inside = ((g >= -1e-6) & (g <= upper + 1e-6)).all(dim=0)  # round-off at faces
+        i0 = torch.minimum(torch.floor(g).detach().clamp(min=0), self._upper_cell.view(3, 1))
+        t = torch.clamp(g - i0, 0.0, 1.0)
+        i = i0.long()
+        cell = (i[0] * self._cell_strides[0] + i[1] * self._cell_strides[1]) + i[2]
+        return self._packed.index_select(1, cell), t, inside

@@ -8,10 +8,10 @@ import torch
 
 from telekit.control.config import SelfCollisionCostConfig, WorldCollisionCostConfig
 from telekit.control.costs import SelfCollisionCost, WorldCollisionCost, smoothed_penetration
-from telekit.control.distance import TorchGridDistance
 from telekit.control.kinematics import TorchKinematics
 from telekit.geometry.distance_grid import DistanceGrid
 from telekit.geometry.primitives import Primitive
+from telekit.mapping.query import TorchDistanceField
 from telekit.robot.model import load_robot_model, urdf_collision_shapes
 
 CPU = torch.device("cpu")
@@ -65,7 +65,7 @@ def test_world_collision_culling_is_exact(setup):
     centres = np.stack(np.meshgrid(*axes, indexing="ij"), -1)
     grid = DistanceGrid(sdf_m=ball.sdf(centres).astype(np.float32),
                         origin_world_m=[-1.0, -1.0, -1.0], voxel_size_m=0.05)
-    field = TorchGridDistance(grid, dtype=torch.float64)
+    field = TorchDistanceField.from_grid(grid, dtype=torch.float64)
     cost = WorldCollisionCost(WorldCollisionCostConfig(), model, kin.links, CPU, torch.float64)
     links = cost._link_fk_index
     eye, zero = torch.eye(3, dtype=torch.float64), torch.zeros(3, dtype=torch.float64)
