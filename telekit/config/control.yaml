@@ -40,7 +40,7 @@ costs:
   world_collision:          # (iv) arm spheres vs the distance field
     weight: 10000.0
     activation_m: 0.10
-    horizon_stride: 1
+    horizon_stride: 2
   terminal:
     weight_velocity: 10.0
 assist:                     # Eq. (pf)

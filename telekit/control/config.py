@@ -96,7 +96,7 @@ class WorldCollisionCostConfig:
 
     weight: float = 10000.0
     activation_m: float = 0.10  #: η: cost (η − d)²/(2η) for 0 < d ≤ η, η/2 − d below 0
-    horizon_stride: int = 1  #: evaluate every k-th horizon step
+    horizon_stride: int = 2  #: every k-th step (< 10 cm of motion per 2 steps = activation)
 
 
 @dataclass(frozen=True)

@@ -8,6 +8,7 @@ environment collision; a terminal stop term completes them (cuRobo's stop cost).
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,13 +22,14 @@ from telekit.control.config import (
     TrackingCostConfig,
     WorldCollisionCostConfig,
 )
-from telekit.control.kinematics import KinematicsOutput
+from telekit.control.kinematics import KinematicsOutput, TorchKinematics
 from telekit.mapping.query import TorchDistanceField
 from telekit.robot.model import RobotModel, urdf_collision_shapes
 
 __all__ = [
-    "RolloutState", "smoothed_penetration", "tool_roll", "link_bounding_balls", "TrackingCost",
-    "JointLimitCost", "SmoothnessCost", "SelfCollisionCost", "WorldCollisionCost", "TerminalCost",
+    "RolloutState", "SphereStates", "smoothed_penetration", "tool_roll", "link_bounding_balls",
+    "TrackingCost", "JointLimitCost", "SmoothnessCost", "SelfCollisionCost", "WorldCollisionCost",
+    "TerminalCost",
 ]
 
 
@@ -54,10 +56,39 @@ class RolloutState:
     world_R_body: torch.Tensor
     p_body_world_m: torch.Tensor
     field: TorchDistanceField
+    kinematics: TorchKinematics
+    _spheres: dict[int, SphereStates] = dataclasses.field(default_factory=dict, repr=False,
+                                                          compare=False)
 
     @property
     def shape(self) -> tuple[int, int]:
         return tuple(self.q_rad.shape[1:])  # type: ignore[return-value]
+
+    def spheres(self, stride: int) -> SphereStates:
+        """Collision geometry of every ``stride``-th horizon step, computed once per stride
+        (both collision terms read it)."""
+        if stride not in self._spheres:
+            n, h = self.shape
+            index = self.kinematics.sphere_links_index
+            body_r_link = _every_kth(self.fk.body_R_link.index_select(0, index), n, h, stride)
+            p_link = _every_kth(self.fk.p_link_body_m.index_select(0, index), n, h, stride)
+            self._spheres[stride] = SphereStates(
+                self.kinematics.sphere_centres(body_r_link, p_link), body_r_link, p_link)
+        return self._spheres[stride]
+
+
+@dataclass(frozen=True)
+class SphereStates:
+    """Collision spheres and sphere-link poses of M states (batch-last, body frame).
+
+    Attributes:
+        p_spheres_body_m: (S, 3, M) sphere centres, in the model's sphere order.
+        body_R_link: (L, 3, 3, M), p_link_body_m: (L, 3, M) poses of the sphere links.
+    """
+
+    p_spheres_body_m: torch.Tensor
+    body_R_link: torch.Tensor
+    p_link_body_m: torch.Tensor
 
 
 def smoothed_penetration(distance_m: torch.Tensor, activation_m: float) -> torch.Tensor:
@@ -180,15 +211,12 @@ class _SphereCost:
     """What both collision costs share: buffered sphere radii and, per sphere link, a bounding
     ball used for exact culling (centre in the link frame, radius)."""
 
-    def __init__(self, model: RobotModel, links: tuple[str, ...], device: torch.device,
-                 dtype: torch.dtype) -> None:
+    def __init__(self, model: RobotModel, device: torch.device, dtype: torch.dtype) -> None:
         spheres = model.spheres
         self._radii_m = spheres.radii_m + spheres.buffer_m
         self._as_t = lambda a: torch.as_tensor(np.asarray(a), dtype=dtype, device=device)
         self._radius = self._as_t(self._radii_m).view(-1, 1)
         self._arm_links, self._links, centres, bounds = link_bounding_balls(model)
-        self._link_fk_index = torch.as_tensor([links.index(n) for n in self._arm_links],
-                                              device=device)
         self._bound_centre_link = self._as_t(centres)  # (L, 3) in each link's frame
         self._bound_radius = self._as_t(bounds)  # (L,)
 
@@ -211,8 +239,8 @@ class SelfCollisionCost(_SphereCost):
     """
 
     def __init__(self, config: SelfCollisionCostConfig, model: RobotModel,
-                 links: tuple[str, ...], device: torch.device, dtype: torch.dtype) -> None:
-        super().__init__(model, links, device, dtype)
+                 device: torch.device, dtype: torch.dtype) -> None:
+        super().__init__(model, device, dtype)
         self.config = config
         spheres = model.spheres
         radii, as_t = self._radii_m, self._as_t
@@ -261,8 +289,10 @@ class SelfCollisionCost(_SphereCost):
             near = self._near(bound - self._bound_radius[a] - self._bound_radius[b] < eta)
             if near is None or near.numel():
                 pa, pb = self._take(p[rows_a], near), self._take(p[rows_b], near)
-                d = (pa[:, None] - pb[None]).square().sum(2).sqrt() - radius
-                self._add(cost, near, smoothed_penetration(d, eta).sum((0, 1)))
+                squared = (pa[:, None] - pb[None]).square().sum(2)
+                if bool((squared < (radius + eta).square()).any()):  # else all pairs cost 0
+                    d = squared.sqrt() - radius
+                    self._add(cost, near, smoothed_penetration(d, eta).sum((0, 1)))
         for a, rows in self._body_links:
             bound = self._box_distance(centre[a]).min(0).values - self._bound_radius[a]
             near = self._near(bound < eta)
@@ -293,11 +323,8 @@ class SelfCollisionCost(_SphereCost):
     def __call__(self, s: RolloutState) -> torch.Tensor:
         n, h = s.shape
         k = self._stride
-        links = self._link_fk_index
-        cost = self.state_cost(
-            _every_kth(s.fk.p_spheres_body_m, n, h, k),
-            _every_kth(s.fk.body_R_link.index_select(0, links), n, h, k),
-            _every_kth(s.fk.p_link_body_m.index_select(0, links), n, h, k)).view(n, -1)
+        g = s.spheres(k)
+        cost = self.state_cost(g.p_spheres_body_m, g.body_R_link, g.p_link_body_m).view(n, -1)
         return self.config.weight * _spread(cost, n, h, k)
 
 
@@ -310,8 +337,8 @@ class WorldCollisionCost(_SphereCost):
     """
 
     def __init__(self, config: WorldCollisionCostConfig, model: RobotModel,
-                 links: tuple[str, ...], device: torch.device, dtype: torch.dtype) -> None:
-        super().__init__(model, links, device, dtype)
+                 device: torch.device, dtype: torch.dtype) -> None:
+        super().__init__(model, device, dtype)
         self.config = config
         self._stride = config.horizon_stride
 
@@ -346,12 +373,9 @@ class WorldCollisionCost(_SphereCost):
     def __call__(self, s: RolloutState) -> torch.Tensor:
         n, h = s.shape
         k = self._stride
-        links = self._link_fk_index
-        cost = self.state_cost(
-            _every_kth(s.fk.p_spheres_body_m, n, h, k),
-            _every_kth(s.fk.body_R_link.index_select(0, links), n, h, k),
-            _every_kth(s.fk.p_link_body_m.index_select(0, links), n, h, k),
-            s.world_R_body, s.p_body_world_m, s.field).view(n, -1)
+        g = s.spheres(k)
+        cost = self.state_cost(g.p_spheres_body_m, g.body_R_link, g.p_link_body_m,
+                               s.world_R_body, s.p_body_world_m, s.field).view(n, -1)
         return self.config.weight * _spread(cost, n, h, k)
 
 

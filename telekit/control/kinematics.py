@@ -34,7 +34,7 @@ class KinematicsOutput:
 
     body_R_link: torch.Tensor
     p_link_body_m: torch.Tensor
-    p_spheres_body_m: torch.Tensor
+    p_spheres_body_m: torch.Tensor | None  #: None when computed with ``spheres=False``
 
 
 class TorchKinematics:
@@ -90,20 +90,26 @@ class TorchKinematics:
         spheres = model.spheres
         self.sphere_link_index = torch.as_tensor([self.links.index(n) for n in spheres.link_names],
                                                  device=self.device)
-        self._sphere_groups = []  # (link index, sphere slice, centres (n, 3))
-        for link in dict.fromkeys(spheres.link_names):
+        self._sphere_groups = []  # (sphere-link index, sphere slice, centres (n, 3))
+        sphere_links = list(dict.fromkeys(spheres.link_names))
+        for k, link in enumerate(sphere_links):
             ids = [i for i, n in enumerate(spheres.link_names) if n == link]
             if ids != list(range(ids[0], ids[-1] + 1)):
                 raise ValueError(f"spheres of link {link} must be listed together")
-            self._sphere_groups.append((self.links.index(link), slice(ids[0], ids[-1] + 1),
+            self._sphere_groups.append((k, slice(ids[0], ids[-1] + 1),
                                         as_tensor(spheres.centers_link_m[ids])))
+        #: indices into ``links`` of the sphere links, in the model's sphere order
+        self.sphere_links_index = torch.as_tensor([self.links.index(n) for n in sphere_links],
+                                                  device=self.device)
         self.tool_index = self.links.index(model.tool_link)
 
     def link_index(self, name: str) -> int:
         return self.links.index(name)
 
-    def forward(self, q_rad: torch.Tensor, gripper_rad: float = 0.0) -> KinematicsOutput:
-        """FK of ``q_rad`` (6, B) (batch-last) with the finger joint at ``gripper_rad``."""
+    def forward(self, q_rad: torch.Tensor, gripper_rad: float = 0.0, spheres: bool = True
+                ) -> KinematicsOutput:
+        """FK of ``q_rad`` (6, B) (batch-last) with the finger joint at ``gripper_rad``; the
+        sphere centres only with ``spheres`` (else see :meth:`sphere_centres`)."""
         batch = q_rad.shape[-1]
         options = {"dtype": self.dtype, "device": self.device}
         ones = torch.ones(batch, **options)
@@ -125,10 +131,21 @@ class TorchKinematics:
                 torch.sum(parent_r[:, :, None, :] * local[None, :, :, :], 1, out=body_r_link[i])
                 torch.add(p_link[parent], (parent_r * self._fixed_p[i].view(1, 3, 1)).sum(1),
                           out=p_link[i])
-        spheres = torch.empty(len(self.sphere_link_index), 3, batch, **options)
+        centres = None
+        if spheres:
+            index = self.sphere_links_index
+            centres = self.sphere_centres(body_r_link[index], p_link[index])
+        return KinematicsOutput(body_R_link=body_r_link, p_link_body_m=p_link,
+                                p_spheres_body_m=centres)
+
+    def sphere_centres(self, body_r_link: torch.Tensor, p_link: torch.Tensor) -> torch.Tensor:
+        """(S, 3, B) sphere centres from the sphere links' poses (L, 3, 3, B), (L, 3, B), in
+        ``sphere_links_index`` order."""
+        batch = p_link.shape[-1]
+        centres = torch.empty(len(self.sphere_link_index), 3, batch, dtype=self.dtype,
+                              device=self.device)
         for link, rows, centers in self._sphere_groups:
             # centre_body[s, i] = p_link[i] + sum_j R[i, j] c[s, j]
             r_t = body_r_link[link].transpose(0, 1).reshape(3, 3 * batch)
-            torch.add(p_link[link][None], (centers @ r_t).view(-1, 3, batch), out=spheres[rows])
-        return KinematicsOutput(body_R_link=body_r_link, p_link_body_m=p_link,
-                                p_spheres_body_m=spheres)
+            torch.add(p_link[link][None], (centers @ r_t).view(-1, 3, batch), out=centres[rows])
+        return centres

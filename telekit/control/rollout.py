@@ -77,10 +77,9 @@ class ArmRollout:
                                            config.limits.max_acceleration_rad_s2,
                                            self.device, dtype),
             "smoothness": SmoothnessCost(costs.smoothness, config.mppi.dt_s),
-            "self_collision": SelfCollisionCost(costs.self_collision, model,
-                                                self.kinematics.links, self.device, dtype),
-            "world_collision": WorldCollisionCost(costs.world_collision, model,
-                                                  self.kinematics.links, self.device, dtype),
+            "self_collision": SelfCollisionCost(costs.self_collision, model, self.device, dtype),
+            "world_collision": WorldCollisionCost(costs.world_collision, model, self.device,
+                                                  dtype),
             "terminal": TerminalCost(costs.terminal),
         }
         self.gripper_lower_rad = model.tree.joint(GRIPPER_JOINT).lower
@@ -96,12 +95,12 @@ class ArmRollout:
                  ) -> RolloutState:
         """RolloutState of given (6, N, H) trajectories (FK included) under the current goal."""
         g = self.goal
-        fk = self.kinematics.forward(q_rad.reshape(6, -1), g.gripper_rad)
+        fk = self.kinematics.forward(q_rad.reshape(6, -1), g.gripper_rad, spheres=False)
         return RolloutState(q_rad=q_rad, qd_rad_s=qd_rad_s, qdd_rad_s2=qdd_rad_s2, fk=fk,
                             tool_index=self.kinematics.tool_index,
                             p_target_body_m=g.p_target_body_m, roll_target_rad=g.roll_target_rad,
                             world_R_body=g.world_R_body, p_body_world_m=g.p_body_world_m,
-                            field=g.field)
+                            field=g.field, kinematics=self.kinematics)
 
     def cost(self, qdd_rad_s2: torch.Tensor) -> torch.Tensor:
         """Total cost (N,) of acceleration particles (6, N, H)."""

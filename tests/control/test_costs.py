@@ -34,8 +34,8 @@ def test_smoothed_penetration_shape():
 
 def test_self_collision_culling_is_exact_and_counts_body_boxes(setup):
     model, kin, fk = setup
-    cost = SelfCollisionCost(SelfCollisionCostConfig(), model, kin.links, CPU, torch.float64)
-    links = cost._link_fk_index
+    cost = SelfCollisionCost(SelfCollisionCostConfig(), model, CPU, torch.float64)
+    links = kin.sphere_links_index
     ours = cost.state_cost(fk.p_spheres_body_m, fk.body_R_link[links], fk.p_link_body_m[links])
     spheres = model.spheres
     radii = spheres.radii_m + spheres.buffer_m
@@ -66,8 +66,8 @@ def test_world_collision_culling_is_exact(setup):
     grid = DistanceGrid(sdf_m=ball.sdf(centres).astype(np.float32),
                         origin_world_m=[-1.0, -1.0, -1.0], voxel_size_m=0.05)
     field = TorchDistanceField.from_grid(grid, dtype=torch.float64)
-    cost = WorldCollisionCost(WorldCollisionCostConfig(), model, kin.links, CPU, torch.float64)
-    links = cost._link_fk_index
+    cost = WorldCollisionCost(WorldCollisionCostConfig(), model, CPU, torch.float64)
+    links = kin.sphere_links_index
     eye, zero = torch.eye(3, dtype=torch.float64), torch.zeros(3, dtype=torch.float64)
     ours = cost.state_cost(fk.p_spheres_body_m, fk.body_R_link[links], fk.p_link_body_m[links],
                            eye, zero, field)
