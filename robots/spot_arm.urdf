@@ -243,12 +243,12 @@
       <geometry><box size="0.07 0.085 0.075"/></geometry>
     </collision>
     <visual>
-      <origin xyz="0.1575 0 -0.022" rpy="0 0 0"/>
+      <origin xyz="0.1575 0 -0.035" rpy="0 0 0"/>
       <geometry><box size="0.095 0.05 0.02"/></geometry>
       <material name="grey"/>
     </visual>
     <collision>
-      <origin xyz="0.1575 0 -0.022" rpy="0 0 0"/>
+      <origin xyz="0.1575 0 -0.035" rpy="0 0 0"/>
       <geometry><box size="0.095 0.05 0.02"/></geometry>
     </collision>
   </link>
@@ -269,12 +269,12 @@
       <inertia ixx="5e-05" ixy="0" ixz="0" iyy="0.00015" iyz="0" izz="0.00015"/>
     </inertial>
     <visual>
-      <origin xyz="0.047 0 -0.015" rpy="0 0 0"/>
+      <origin xyz="0.047 0 -0.0305" rpy="0 0 0"/>
       <geometry><box size="0.09 0.045 0.018"/></geometry>
       <material name="grey"/>
     </visual>
     <collision>
-      <origin xyz="0.047 0 -0.015" rpy="0 0 0"/>
+      <origin xyz="0.047 0 -0.0305" rpy="0 0 0"/>
       <geometry><box size="0.09 0.045 0.018"/></geometry>
     </collision>
   </link>

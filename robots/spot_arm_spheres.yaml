@@ -34,17 +34,24 @@ spheres:
     - {center: [0.0000, 0.0000, 0.0000], radius: 0.0500}
     - {center: [0.0000, -0.0350, 0.0000], radius: 0.0500}
   arm_link_wr1:
-    - {center: [0.0750, -0.0297, 0.0000], radius: 0.0616}
-    - {center: [0.0750, 0.0297, 0.0000], radius: 0.0616}
-    - {center: [0.1167, 0.0000, -0.0220], radius: 0.0323}
-    - {center: [0.1439, 0.0000, -0.0220], radius: 0.0323}
-    - {center: [0.1711, 0.0000, -0.0220], radius: 0.0323}
-    - {center: [0.1983, 0.0000, -0.0220], radius: 0.0323}
+    # wrist housing (box 0.07 × 0.085 × 0.075): one sphere per octant, tight when rolled
+    - {center: [0.0575, -0.0213, -0.0187], radius: 0.0334}
+    - {center: [0.0575, -0.0213, 0.0187], radius: 0.0334}
+    - {center: [0.0575, 0.0213, -0.0187], radius: 0.0334}
+    - {center: [0.0575, 0.0213, 0.0187], radius: 0.0334}
+    - {center: [0.0925, -0.0213, -0.0187], radius: 0.0334}
+    - {center: [0.0925, -0.0213, 0.0187], radius: 0.0334}
+    - {center: [0.0925, 0.0213, -0.0187], radius: 0.0334}
+    - {center: [0.0925, 0.0213, 0.0187], radius: 0.0334}
+    - {center: [0.1167, 0.0000, -0.0350], radius: 0.0323}
+    - {center: [0.1439, 0.0000, -0.0350], radius: 0.0323}
+    - {center: [0.1711, 0.0000, -0.0350], radius: 0.0323}
+    - {center: [0.1983, 0.0000, -0.0350], radius: 0.0323}
   arm_link_fngr:
-    - {center: [0.0081, 0.0000, -0.0150], radius: 0.0291}
-    - {center: [0.0340, 0.0000, -0.0150], radius: 0.0291}
-    - {center: [0.0600, 0.0000, -0.0150], radius: 0.0291}
-    - {center: [0.0859, 0.0000, -0.0150], radius: 0.0291}
+    - {center: [0.0081, 0.0000, -0.0305], radius: 0.0291}
+    - {center: [0.0340, 0.0000, -0.0305], radius: 0.0291}
+    - {center: [0.0600, 0.0000, -0.0305], radius: 0.0291}
+    - {center: [0.0859, 0.0000, -0.0305], radius: 0.0291}
 # Link pairs never checked against each other (adjacent or always overlapping).
 self_collision_ignore:
   arm_link_sh0: [arm_link_sh1, arm_link_el0]

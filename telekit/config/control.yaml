@@ -39,7 +39,7 @@ costs:
     horizon_stride: 2
   world_collision:          # (iv) arm spheres vs the distance field
     weight: 10000.0
-    activation_m: 0.10
+    activation_m: 0.05
     horizon_stride: 2
   terminal:
     weight_velocity: 10.0

@@ -38,6 +38,8 @@ class VirtualOperatorConfig:
             speed; corrected after the reaction delay.
         correction_gain: fraction of a seen error removed by one corrective movement.
         dead_zone_m: seen errors below this are accepted.
+        settled_speed_m_s: the person judges the remaining error only once the claw moves
+            slower than this (they wait for the robot to catch up with their hand).
         max_corrections: corrective movements before the person closes the claw anyway.
         gesture_hold_s: how long a command gesture is shown.
         grounding_wait_s: the longest the person holds still waiting for the grounding.
@@ -56,6 +58,7 @@ class VirtualOperatorConfig:
     overshoot_fraction: float = 0.08
     correction_gain: float = 0.7
     dead_zone_m: float = 0.012
+    settled_speed_m_s: float = 0.03
     max_corrections: int = 3
     gesture_hold_s: float = 0.6
     grounding_wait_s: float = 8.0
@@ -147,6 +150,7 @@ class VirtualOperator:
         self._tremor_hz = np.array([8.0, 9.5, 11.0])
         self._state = _State()
         self._hand: np.ndarray | None = None
+        self._last_tool: tuple[float, np.ndarray] | None = None
         self.grasp_roll_rad = np.pi / 2 if task == "pick" else 0.0
 
     # --------------------------------------------------------------------------- helpers
@@ -183,6 +187,11 @@ class VirtualOperator:
         if self._hand is None:
             self._hand = view.tool_body_m.copy()
             self._enter("mode", now)
+        tool_speed = 0.0
+        if self._last_tool is not None and now > self._last_tool[0]:
+            tool_speed = float(np.linalg.norm(view.tool_body_m - self._last_tool[1])
+                               / (now - self._last_tool[0]))
+        self._last_tool = (now, view.tool_body_m.copy())
         segment_done = st.segment is None or st.segment.done(now)
         if st.segment is not None:
             self._hand = st.segment.at(now)
@@ -228,7 +237,8 @@ class VirtualOperator:
                 self._reach(now, target, cfg.approach_speed_m_s, overshoot=False)
                 self._enter("approach", now)
         elif phase == "approach":
-            if segment_done and self._elapsed(now) > cfg.reaction_delay_s:
+            if segment_done and self._elapsed(now) > cfg.reaction_delay_s and \
+                    tool_speed < cfg.settled_speed_m_s:
                 seen_error = target - view.tool_body_m
                 if np.linalg.norm(seen_error) > cfg.dead_zone_m and \
                         st.corrections < cfg.max_corrections:

@@ -3,9 +3,12 @@ held between the closed jaws.
 
 PyBullet friction grasps of thin rims and compound tools slip unpredictably, so a grasp is
 modelled as a rigid constraint between the gripper and the object, created when (i) the claw is
-commanded closed, (ii) the moving finger touches the object and (iii) the fixed jaw touches it
-too (the object is between the jaws). Closing fully without that is a grasp on nothing. Opening
-the claw releases the object.
+commanded closed, (ii) the moving finger touches the object and (iii) the object lies in the jaw's
+mouth: its point nearest the fixed jaw plate is over the plate's inner face (within its length and
+width) and at most ``mouth_depth_m`` above it, i.e. between the jaws. (A real claw squeezing a
+fixed rim pulls the compliant arm onto it; the simulated arm is stiff, so the gap to the fixed
+jaw is allowed.) Closing fully without that is a grasp on nothing. Opening the claw releases the
+object.
 """
 
 from __future__ import annotations
@@ -28,7 +31,8 @@ class GraspConfig:
     Attributes:
         closing_below_fraction: a commanded open fraction below this counts as "close".
         release_above_fraction: a commanded open fraction above this releases the object.
-        contact_distance_m: how near the finger and jaw must be to the object's surface.
+        contact_distance_m: how near the finger must be to the object's surface.
+        mouth_depth_m: the farthest the object may be above the fixed jaw's inner face.
         closed_finger_rad: finger angle beyond which the claw is fully closed (on nothing).
         hold_force_n: the most force the attachment transmits (Spot's claw: ~130 N).
     """
@@ -36,6 +40,7 @@ class GraspConfig:
     closing_below_fraction: float = 0.3
     release_above_fraction: float = 0.4
     contact_distance_m: float = 0.004
+    mouth_depth_m: float = 0.03
     closed_finger_rad: float = -0.06
     hold_force_n: float = 130.0
 
@@ -50,11 +55,19 @@ class GraspEvent:
 
 
 class JawGrasp:
-    """Tracks the claw and creates/removes the attachment constraint."""
+    """Tracks the claw and creates/removes the attachment constraint.
+
+    Args:
+        jaw_plate: (size (3,), jaw_link_T_plate 4×4) of the fixed jaw's plate, whose +z face is
+            the inner face (the finger closes onto it).
+    """
 
     def __init__(self, client: int, robot_id: int, jaw_link: int, finger_link: int,
-                 bodies: dict[int, SceneBody], config: GraspConfig | None = None) -> None:
+                 bodies: dict[int, SceneBody], jaw_plate: tuple[np.ndarray, np.ndarray],
+                 config: GraspConfig | None = None) -> None:
         self.config = config or GraspConfig()
+        self._plate_half_m = np.asarray(jaw_plate[0], dtype=float) / 2
+        self._jaw_T_plate = np.asarray(jaw_plate[1], dtype=float)
         self._client = client
         self._robot = robot_id
         self._jaw = jaw_link
@@ -93,18 +106,33 @@ class JawGrasp:
         return None
 
     def _between_jaws(self, body: int, graspable_link: int | None) -> int | None:
-        """The object's (graspable) link touched by both the finger and the fixed jaw."""
-        near = self.config.contact_distance_m
-        finger = {c[4] for c in pb.getClosestPoints(self._robot, body, near, self._finger,
-                                                    physicsClientId=self._client)}
+        """The object's (graspable) link touched by the finger and lying in the jaw's mouth."""
+        config = self.config
+        finger = {c[4] for c in pb.getClosestPoints(self._robot, body, config.contact_distance_m,
+                                                    self._finger, physicsClientId=self._client)}
         if not finger:
             return None
-        jaw = {c[4] for c in pb.getClosestPoints(self._robot, body, near, self._jaw,
-                                                 physicsClientId=self._client)}
+        reach = config.mouth_depth_m + config.contact_distance_m
+        plate_T_world = invert_transform(self._link_frame(self._robot, self._jaw)
+                                         @ self._jaw_T_plate)
+        half = self._plate_half_m
+        jaw = set()
+        for c in pb.getClosestPoints(self._robot, body, reach, self._jaw,
+                                     physicsClientId=self._client):
+            x, y, z = plate_T_world[:3, :3] @ np.asarray(c[6]) + plate_T_world[:3, 3]
+            if abs(x) <= half[0] and abs(y) <= half[1] and \
+                    half[2] - config.contact_distance_m <= z <= half[2] + reach:
+                jaw.add(c[4])
         both = finger & jaw
         if graspable_link is not None:
             both &= {graspable_link}
         return min(both) if both else None
+
+    def _link_frame(self, body: int, link: int) -> np.ndarray:
+        """World pose of a robot link's URDF frame (not its centre of mass)."""
+        state = pb.getLinkState(body, link, computeForwardKinematics=True,
+                                physicsClientId=self._client)
+        return pose_to_transform(state[4], state[5])
 
     def _link_pose(self, body: int, link: int) -> np.ndarray:
         if link == -1:

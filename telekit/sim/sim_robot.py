@@ -32,7 +32,7 @@ from telekit.robot.interface import (
     GraspResult,
     JointState,
 )
-from telekit.robot.model import RobotModel, load_robot_model
+from telekit.robot.model import RobotModel, load_robot_model, urdf_collision_shapes
 from telekit.sim.catalog import BACKGROUND_ID, ROBOT_OBJECT_ID, SceneObjectInfo
 from telekit.sim.grasp import GraspConfig, GraspEvent, JawGrasp
 from telekit.sim.grasp_service import GraspServiceConfig, simulated_grasp_at_pixel
@@ -113,7 +113,7 @@ class SimRobot:
         self._grasp = JawGrasp(self.client, self.robot_id, self._link_index["arm_link_wr1"],
                                self._link_index["arm_link_fngr"],
                                {b.body_id: b for b in self._bodies if b.info.role == "target"},
-                               self.config.grasp)
+                               _jaw_plate(self.model.urdf_path), self.config.grasp)
         self._touched: set[str] = set()
         self._events: list[GraspEvent] = []
         self.reset_arm(np.array([spec.ready_pose_rad.get(n, 0.0) for n in ARM_JOINTS]))
@@ -305,6 +305,13 @@ class SimRobot:
         for scene_body in self._bodies:
             out[body == scene_body.body_id] = scene_body.info.object_id
         return out
+
+
+def _jaw_plate(urdf_path) -> tuple[np.ndarray, np.ndarray]:
+    """The fixed jaw's plate: the collision box of ``arm_link_wr1`` farthest along its x axis."""
+    boxes = [(np.array(size), pose) for kind, size, pose in
+             urdf_collision_shapes(urdf_path)["arm_link_wr1"] if kind == "box"]
+    return max(boxes, key=lambda box: box[1][0, 3])
 
 
 def _child_link(client: int, body: SceneBody) -> str:
