@@ -38,6 +38,8 @@ class VirtualOperatorConfig:
             speed; corrected after the reaction delay.
         correction_gain: fraction of a seen error removed by one corrective movement.
         dead_zone_m: seen errors below this are accepted.
+        jaw_clearance_m: how far beside an upright grip the person aims so that the fixed jaw
+            passes it (the grip then sits in the middle of the open claw).
         settled_speed_m_s: the person judges the remaining error only once the claw moves
             slower than this (they wait for the robot to catch up with their hand).
         max_corrections: corrective movements before the person closes the claw anyway.
@@ -59,6 +61,7 @@ class VirtualOperatorConfig:
     correction_gain: float = 0.7
     dead_zone_m: float = 0.012
     settled_speed_m_s: float = 0.03
+    jaw_clearance_m: float = 0.015
     max_corrections: int = 3
     gesture_hold_s: float = 0.6
     grounding_wait_s: float = 8.0
@@ -152,6 +155,11 @@ class VirtualOperator:
         self._hand: np.ndarray | None = None
         self._last_tool: tuple[float, np.ndarray] | None = None
         self.grasp_roll_rad = np.pi / 2 if task == "pick" else 0.0
+        #: where the person aims relative to the grasp point: for the upright drill grip, into
+        #: the middle of the open claw (rolled +90°, the finger is on the robot's right), so
+        #: that the fixed jaw clears the grip's face
+        self.aim_offset_body_m = np.array([0.0, -config.jaw_clearance_m, 0.0]) \
+            if task == "pick" else np.zeros(3)
 
     # --------------------------------------------------------------------------- helpers
     def _tremor(self, t: float) -> np.ndarray:
@@ -175,7 +183,7 @@ class VirtualOperator:
         return now - self._state.phase_start_s
 
     def _perceived_target(self, view: OperatorView) -> np.ndarray:
-        return view.target_body_m + self.perception_error_m
+        return view.target_body_m + self.perception_error_m + self.aim_offset_body_m
 
     def _approach_direction(self) -> np.ndarray:
         return np.array([1.0, 0.0, 0.0])  # both targets are approached moving forward
