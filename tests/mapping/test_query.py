@@ -97,3 +97,29 @@ def test_cuda_matches_cpu():
     gpu = TorchDistanceField.from_grid(grid, device="cuda").distance_and_gradient(points.cuda())
     for a, b in zip(cpu, gpu, strict=True):
         np.testing.assert_allclose(a.numpy(), b.cpu().numpy(), atol=1e-5)
+
+
+def test_body_frame_queries_match_world_queries_and_bound_holds():
+    base = _grid(shape=(9, 8, 7), seed=4)
+    grid = DistanceGrid(sdf_m=np.abs(base.sdf_m) * 0.01, origin_world_m=base.origin_world_m,
+                        voxel_size_m=base.voxel_size_m, outside_m=0.8)  # slope < 1 per voxel
+    field = TorchDistanceField.from_grid(grid, dtype=torch.float64)
+    angle = 0.7
+    world_R_body = torch.tensor([[np.cos(angle), -np.sin(angle), 0.0],
+                                 [np.sin(angle), np.cos(angle), 0.0], [0.0, 0.0, 1.0]],
+                                dtype=torch.float64)
+    p_body_world = torch.tensor([0.3, 0.0, 0.45], dtype=torch.float64)
+    rng = np.random.default_rng(5)
+    body = torch.from_numpy(rng.uniform(-0.25, 0.25, (4, 3, 60)))  # (S, 3, M) batch-last
+    world = torch.einsum("ij,sjm->smi", world_R_body, body) + p_body_world
+    np.testing.assert_allclose(field.distance_body(body, world_R_body, p_body_world).numpy(),
+                               field.distance(world).numpy(), atol=1e-12)
+    radii = torch.tensor([0.0, 0.02, 0.05, 0.08], dtype=torch.float64)
+    bound = field.lower_bound_body(body, radii, world_R_body, p_body_world)
+    for s in range(4):  # the bound is below the distance anywhere within the radius
+        offsets = rng.normal(size=(3, 60))
+        offsets *= radii[s].item() * rng.uniform(0, 1, 60) / np.linalg.norm(offsets, axis=0)
+        d = field.distance_body((body[s] + torch.from_numpy(offsets))[None], world_R_body,
+                                p_body_world)[0]
+        finite = torch.isfinite(bound[s])
+        assert finite.any() and torch.all(bound[s][finite] <= d[finite] + 1e-9)
