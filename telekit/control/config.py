@@ -14,6 +14,7 @@ from typing import Any
 
 import yaml
 
+from telekit.config_dict import dataclass_from_dict
 from telekit.errors import UserError
 
 __all__ = [
@@ -145,35 +146,10 @@ class ControllerConfig:
     @classmethod
     def from_dict(cls, data: dict[str, Any], where: str = "config") -> ControllerConfig:
         """Build from nested dicts; unknown keys raise :class:`UserError` naming the key."""
-        return _build(cls, data, where)
+        return dataclass_from_dict(cls, data, where)
 
     def replace(self, **changes: Any) -> ControllerConfig:
         return dataclasses.replace(self, **changes)
-
-
-def _build(cls: type, data: Any, where: str) -> Any:
-    if not isinstance(data, dict):
-        raise UserError(f"{where}: expected a mapping, got {type(data).__name__}")
-    fields = {f.name: f for f in dataclasses.fields(cls)}
-    kwargs = {}
-    for key, value in data.items():
-        if key not in fields:
-            raise UserError(f"{where}: unknown key {key!r}; valid: {', '.join(fields)}")
-        default = fields[key].default_factory() if fields[key].default_factory \
-            is not dataclasses.MISSING else fields[key].default
-        if dataclasses.is_dataclass(default):
-            kwargs[key] = _build(type(default), value, f"{where}.{key}")
-        elif isinstance(default, tuple):
-            kwargs[key] = tuple(float(v) for v in value)
-        elif value is None or default is None:
-            kwargs[key] = value
-        else:
-            try:
-                kwargs[key] = type(default)(value)
-            except (TypeError, ValueError):
-                raise UserError(f"{where}.{key}: expected {type(default).__name__}, "
-                                f"got {value!r}") from None
-    return cls(**kwargs)
 
 
 def load_controller_config(path: str | Path | None = None) -> ControllerConfig:

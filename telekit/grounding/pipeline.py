@@ -16,12 +16,13 @@ from __future__ import annotations
 
 import logging
 from concurrent.futures import Future, ThreadPoolExecutor
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from enum import Enum
 
 import cv2
 import numpy as np
 
+from telekit.config_dict import dataclass_from_dict
 from telekit.errors import UserError
 from telekit.grounding.detection import Detection, GroundingBackend, GroundingError
 from telekit.grounding.frames import UprightView, upright_view
@@ -92,24 +93,7 @@ class PipelineConfig:
     @classmethod
     def from_dict(cls, data: dict) -> PipelineConfig:
         """Build from YAML data; unknown keys raise :class:`UserError` naming the key."""
-        nested = {"latch": LatchConfig, "seed": SeedConfig}
-        known = {f.name for f in fields(cls)}
-        values = {}
-        for key, value in (data or {}).items():
-            if key not in known:
-                raise UserError(f"grounding config: unknown key {key!r}; valid: "
-                                f"{', '.join(sorted(known))}")
-            if key in nested:
-                if not isinstance(value, dict):
-                    raise UserError(f"grounding config: {key} must be a mapping")
-                sub_known = {f.name for f in fields(nested[key])}
-                bad = sorted(set(value) - sub_known)
-                if bad:
-                    raise UserError(f"grounding config: unknown key {key}.{bad[0]!r}; valid: "
-                                    f"{', '.join(sorted(sub_known))}")
-                value = nested[key](**value)
-            values[key] = value
-        return cls(**values)
+        return dataclass_from_dict(cls, data, "grounding config")
 
 
 @dataclass(frozen=True)

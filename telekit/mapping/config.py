@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any
 
+from telekit.config_dict import dataclass_from_dict
 from telekit.errors import UserError
 
 __all__ = ["MapperConfig", "UNKNOWN_POLICIES"]
@@ -87,9 +88,4 @@ class MapperConfig:
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> MapperConfig:
         """Build from a YAML mapping; unknown keys raise a UserError naming the key."""
-        known = {f.name for f in fields(cls)}
-        for key in data:
-            if key not in known:
-                raise UserError(f"mapping config: unknown key {key!r}; valid: "
-                                f"{', '.join(sorted(known))}")
-        return cls(**data)
+        return dataclass_from_dict(cls, data, "mapping config")

@@ -13,13 +13,13 @@ YAML layout (every block and key optional; unknown keys are rejected with their 
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import yaml
 
+from telekit.config_dict import dataclass_from_dict
 from telekit.errors import UserError
 
 __all__ = [
@@ -144,45 +144,7 @@ class OperatorConfig:
     @classmethod
     def from_dict(cls, data: dict[str, Any], source: str = "config") -> OperatorConfig:
         """Build from a nested dict; unknown blocks or keys raise UserError naming them."""
-        if not isinstance(data, dict):
-            raise UserError(f"{source}: expected a mapping of blocks {_field_names(cls)}")
-        blocks = {}
-        types = {f.name: f.default_factory for f in dataclasses.fields(cls)}
-        for name, values in data.items():
-            if name not in types:
-                raise UserError(f"{source}: unknown block {name!r}; valid: {_field_names(cls)}")
-            blocks[name] = _block_from_dict(types[name], values, f"{source}: {name}")
-        return cls(**blocks)
-
-
-def _field_names(cls) -> list[str]:
-    return [f.name for f in dataclasses.fields(cls)]
-
-
-def _block_from_dict(cls, values: Any, where: str):
-    if values is None:
-        return cls()
-    if not isinstance(values, dict):
-        raise UserError(f"{where}: expected a mapping of keys {_field_names(cls)}")
-    defaults = cls()
-    kwargs = {}
-    for key, value in values.items():
-        if key not in _field_names(cls):
-            raise UserError(f"{where}: unknown key {key!r}; valid: {_field_names(cls)}")
-        default = getattr(defaults, key)
-        try:
-            if isinstance(default, tuple):
-                value = tuple(float(v) for v in value)
-            elif isinstance(default, (bool, str)):
-                value = type(default)(value)
-            elif isinstance(default, int):
-                value = int(value)
-            elif isinstance(default, float) or (default is None and value is not None):
-                value = float(value)
-        except (TypeError, ValueError):
-            raise UserError(f"{where}: key {key!r} has the wrong type: {value!r}") from None
-        kwargs[key] = value
-    return cls(**kwargs)
+        return dataclass_from_dict(cls, data, source)
 
 
 def load_operator_config(path: Path | None) -> OperatorConfig:

@@ -13,9 +13,9 @@ time on the robot.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
-from telekit.errors import UserError
+from telekit.config_dict import dataclass_from_dict
 
 __all__ = ["SafetyConfig", "SafetyMonitor", "SafetyStatus"]
 
@@ -44,11 +44,8 @@ class SafetyConfig:
 
     @classmethod
     def from_dict(cls, data: dict) -> SafetyConfig:
-        names = {f.name for f in fields(cls)}
-        for key in data:
-            if key not in names:
-                raise UserError(f"safety: unknown key {key!r}; valid: {', '.join(sorted(names))}")
-        return cls(**data)
+        """Build from YAML data; unknown keys raise :class:`UserError` naming the key."""
+        return dataclass_from_dict(cls, data, "safety")
 
 
 @dataclass(frozen=True)

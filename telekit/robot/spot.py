@@ -22,11 +22,12 @@ import importlib
 import logging
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
 
+from telekit.config_dict import dataclass_from_dict
 from telekit.errors import UserError
 from telekit.robot.interface import (
     ARM_JOINTS,
@@ -125,11 +126,8 @@ class SpotConfig:
 
     @classmethod
     def from_dict(cls, data: dict) -> SpotConfig:
-        names = {f.name for f in fields(cls)}
-        for key in data:
-            if key not in names:
-                raise UserError(f"spot: unknown key {key!r}; valid: {', '.join(sorted(names))}")
-        return cls(**data)
+        """Build from YAML data; unknown keys raise :class:`UserError` naming the key."""
+        return dataclass_from_dict(cls, data, "spot")
 
 
 class SpotTransport(Protocol):
