@@ -1,4 +1,4 @@
-"""One way to build a frozen config dataclass from YAML data, for every part of telekit.
+"""One way to read a YAML config and build a frozen config dataclass from it, for all of telekit.
 
 ``dataclass_from_dict(Config, data, where)`` rejects unknown keys and values of the wrong type
 with a :class:`UserError` that names the source, the key's path and the valid keys, e.g.
@@ -9,11 +9,14 @@ Nested dataclass fields take nested mappings; a missing or empty block keeps the
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 from typing import Any, TypeVar
+
+import yaml
 
 from telekit.errors import UserError
 
-__all__ = ["dataclass_from_dict"]
+__all__ = ["dataclass_from_dict", "read_yaml"]
 
 T = TypeVar("T")
 
@@ -62,3 +65,17 @@ def _value(default: Any, value: Any, where: str, key: str) -> Any:
     if not ok:
         raise UserError(f"{where}: {key}: expected {type(default).__name__}, got {value!r}")
     return type(default)(value)
+
+
+def read_yaml(path: str | Path, what: str = "file") -> Any:
+    """Parsed YAML of ``path``; a missing, unreadable or malformed file is a UserError naming it
+    (``what`` says what the file should have been, e.g. "scene file")."""
+    path = Path(path)
+    if not path.is_file():
+        raise UserError(f"{path}: {what} not found")
+    try:
+        return yaml.safe_load(path.read_text())
+    except OSError as exc:
+        raise UserError(f"{path}: cannot read {what} ({exc.strerror})") from None
+    except yaml.YAMLError as exc:
+        raise UserError(f"{path}: not valid YAML ({exc})") from None

@@ -12,10 +12,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
-from telekit.config_dict import dataclass_from_dict
-from telekit.errors import UserError
+from telekit.config_dict import dataclass_from_dict, read_yaml
 
 __all__ = [
     "MppiConfig", "LimitsConfig", "TrackingCostConfig", "JointLimitCostConfig",
@@ -155,8 +152,4 @@ class ControllerConfig:
 def load_controller_config(path: str | Path | None = None) -> ControllerConfig:
     """Load a controller YAML (default: the shipped ``telekit/config/control.yaml``)."""
     path = Path(path) if path is not None else DEFAULT_CONFIG_PATH
-    try:
-        data = yaml.safe_load(path.read_text()) or {}
-    except (OSError, yaml.YAMLError) as exc:
-        raise UserError(f"{path}: cannot read controller config ({exc})") from None
-    return ControllerConfig.from_dict(data, where=str(path))
+    return ControllerConfig.from_dict(read_yaml(path, "controller config") or {}, where=str(path))

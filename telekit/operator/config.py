@@ -17,10 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
-from telekit.config_dict import dataclass_from_dict
-from telekit.errors import UserError
+from telekit.config_dict import dataclass_from_dict, read_yaml
 
 __all__ = [
     "LandmarkerConfig",
@@ -151,11 +148,5 @@ def load_operator_config(path: Path | None) -> OperatorConfig:
     """Read a YAML file (None → defaults)."""
     if path is None:
         return OperatorConfig()
-    path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text()) or {}
-    except OSError as exc:
-        raise UserError(f"{path}: cannot read ({exc.strerror})") from None
-    except yaml.YAMLError as exc:
-        raise UserError(f"{path}: not valid YAML ({exc})") from None
+    data = read_yaml(path, "operator config") or {}
     return OperatorConfig.from_dict(data, source=str(path))

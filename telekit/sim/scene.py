@@ -11,9 +11,9 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from telekit.assets import asset_dir
+from telekit.config_dict import read_yaml
 from telekit.errors import UserError
 
 __all__ = ["ShapeSpec", "ObjectSpec", "ZoneSpec", "SceneSpec", "load_scene", "scene_names"]
@@ -178,12 +178,7 @@ def load_scene(name_or_path: str) -> SceneSpec:
         path = asset_dir("scenes") / f"{name_or_path}.yaml"
         if not path.is_file():
             raise UserError(f"unknown scene {name_or_path!r}; valid: {', '.join(scene_names())}")
-    if not path.is_file():
-        raise UserError(f"{path}: scene file not found")
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise UserError(f"{path}: not valid YAML ({exc})") from None
+    data = read_yaml(path, "scene file")
     where = str(path)
     _check_keys(data, {"name", "description", "robot", "jitter", "zones", "objects"}, where)
     robot = data.get("robot") or {}
