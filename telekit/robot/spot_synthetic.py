@@ -19,6 +19,7 @@ import cv2
 import numpy as np
 
 from telekit.errors import UserError
+from telekit.geometry.camera import PinholeIntrinsics, deproject_pixels
 from telekit.geometry.transforms import invert_transform, make_transform
 from telekit.robot.interface import ARM_JOINTS
 from telekit.robot.model import RobotModel, load_robot_model
@@ -55,12 +56,7 @@ _STOW_RAD = np.array([0.0, -3.1, 3.1, 0.0, 1.5, 0.0])
 class SyntheticCamera:
     """Intrinsics, depth scale and pixel encoding of one synthetic image source pair."""
 
-    fx: float
-    fy: float
-    cx: float
-    cy: float
-    width: int
-    height: int
+    intrinsics: PinholeIntrinsics
     depth_scale: float  # raw units per metre
     colour: bool  # RGB JPEG (hand) or greyscale raw (body fisheyes)
 
@@ -70,10 +66,10 @@ def _default_cameras(model: RobotModel) -> dict[str, SyntheticCamera]:
     for name, spec in model.cameras.items():
         k = spec.intrinsics
         # Deliberately not the model's values: the backend must read them from the protos.
-        cameras[name] = SyntheticCamera(fx=k.fx * 1.02, fy=k.fy * 1.01, cx=k.cx + 3.0,
-                                        cy=k.cy - 2.0, width=k.width, height=k.height,
-                                        depth_scale=1000.0 if name == "hand" else 500.0,
-                                        colour=name == "hand")
+        offset = PinholeIntrinsics(fx=k.fx * 1.02, fy=k.fy * 1.01, cx=k.cx + 3.0,
+                                   cy=k.cy - 2.0, width=k.width, height=k.height)
+        cameras[name] = SyntheticCamera(intrinsics=offset, colour=name == "hand",
+                                        depth_scale=1000.0 if name == "hand" else 500.0)
     return cameras
 
 
@@ -281,11 +277,11 @@ class SyntheticSpotTransport:
 
     def _render(self, camera: str) -> tuple[np.ndarray, np.ndarray]:
         """Depth (m, 0 = no return) and a checker texture of floor and wall."""
-        cam = self.cameras[camera]
+        k = self.cameras[camera].intrinsics
         vision_T_cam = self.vision_T_body @ self._body_T(self.model.cameras[camera].link)
-        u, v = np.meshgrid(np.arange(cam.width), np.arange(cam.height))
-        rays_cam = np.stack([(u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy,
-                             np.ones(u.shape)], axis=-1)  # z = 1: the ray parameter is depth
+        u, v = np.meshgrid(np.arange(k.width), np.arange(k.height))
+        # depth 1: the ray parameter is the depth
+        rays_cam = deproject_pixels(k, np.stack([u, v], axis=-1), np.ones(u.shape))
         rays = rays_cam @ vision_T_cam[:3, :3].T
         origin = vision_T_cam[:3, 3]
         depth = np.full(u.shape, np.inf)
@@ -306,16 +302,17 @@ class SyntheticSpotTransport:
         response = image_pb2.ImageResponse(status=image_pb2.ImageResponse.STATUS_OK)
         source = response.source
         source.name = source_name
-        source.rows, source.cols = cam.height, cam.width
+        k = cam.intrinsics
+        source.rows, source.cols = k.height, k.width
         intrinsics = source.pinhole.intrinsics
-        intrinsics.focal_length.x, intrinsics.focal_length.y = cam.fx, cam.fy
-        intrinsics.principal_point.x, intrinsics.principal_point.y = cam.cx, cam.cy
+        intrinsics.focal_length.x, intrinsics.focal_length.y = k.fx, k.fy
+        intrinsics.principal_point.x, intrinsics.principal_point.y = k.cx, k.cy
         shot = response.shot
         shot.acquisition_time.CopyFrom(self._robot_stamp())
         shot.frame_name_image_sensor = SENSOR_FRAMES[camera]
         self._fill_snapshot(shot.transforms_snapshot, camera)
         image = shot.image
-        image.rows, image.cols = cam.height, cam.width
+        image.rows, image.cols = k.height, k.width
         if kind == "depth":
             source.image_type = image_pb2.ImageSource.IMAGE_TYPE_DEPTH
             source.depth_scale = cam.depth_scale

@@ -56,8 +56,7 @@ def _spot_backend() -> Backend:
                       safety=SafetyMonitor(SafetyConfig(require_operator=False,
                                                         require_map=False)))
     robot.prepare()
-    intrinsics = {n: PinholeIntrinsics(fx=c.fx, fy=c.fy, cx=c.cx, cy=c.cy, width=c.width,
-                                       height=c.height) for n, c in transport.cameras.items()}
+    intrinsics = {n: c.intrinsics for n, c in transport.cameras.items()}
     return Backend(
         robot=robot, advance=transport.advance, surface_distance_m=transport.surface_distance_m,
         intrinsics=intrinsics, scene_pixels=lambda f: f.depth_m > 0,
