@@ -22,14 +22,18 @@ from telekit.control.config import (
     TrackingCostConfig,
     WorldCollisionCostConfig,
 )
-from telekit.control.kinematics import KinematicsOutput, TorchKinematics
+from telekit.control.kinematics import (
+    KinematicsOutput,
+    SphereStates,
+    TorchKinematics,
+    link_bounding_balls,
+)
 from telekit.mapping.query import TorchDistanceField
 from telekit.robot.model import RobotModel, urdf_collision_shapes
 
 __all__ = [
-    "RolloutState", "SphereStates", "smoothed_penetration", "tool_roll", "link_bounding_balls",
-    "TrackingCost", "JointLimitCost", "SmoothnessCost", "SelfCollisionCost", "WorldCollisionCost",
-    "TerminalCost",
+    "RolloutState", "smoothed_penetration", "tool_roll", "TrackingCost", "JointLimitCost",
+    "SmoothnessCost", "SelfCollisionCost", "WorldCollisionCost", "TerminalCost",
 ]
 
 
@@ -72,23 +76,8 @@ class RolloutState:
             index = self.kinematics.sphere_links_index
             body_r_link = _every_kth(self.fk.body_R_link.index_select(0, index), n, h, stride)
             p_link = _every_kth(self.fk.p_link_body_m.index_select(0, index), n, h, stride)
-            self._spheres[stride] = SphereStates(
-                self.kinematics.sphere_centres(body_r_link, p_link), body_r_link, p_link)
+            self._spheres[stride] = self.kinematics.sphere_states(body_r_link, p_link)
         return self._spheres[stride]
-
-
-@dataclass(frozen=True)
-class SphereStates:
-    """Collision spheres and sphere-link poses of M states (batch-last, body frame).
-
-    Attributes:
-        p_spheres_body_m: (S, 3, M) sphere centres, in the model's sphere order.
-        body_R_link: (L, 3, 3, M), p_link_body_m: (L, 3, M) poses of the sphere links.
-    """
-
-    p_spheres_body_m: torch.Tensor
-    body_R_link: torch.Tensor
-    p_link_body_m: torch.Tensor
 
 
 def smoothed_penetration(distance_m: torch.Tensor, activation_m: float) -> torch.Tensor:
@@ -106,23 +95,6 @@ def tool_roll(body_r_tool: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     sin, cos = body_r_tool[2, 1], body_r_tool[2, 2]
     norm = torch.sqrt(sin * sin + cos * cos).clamp(min=1e-6)
     return cos / norm, sin / norm
-
-
-def link_bounding_balls(model: RobotModel) -> tuple[list[str], list[slice], np.ndarray,
-                                                     np.ndarray]:
-    """Per sphere link: its sphere slice, and a ball (centre in the link frame, radius) that
-    contains all its buffered spheres."""
-    spheres = model.spheres
-    radii = spheres.radii_m + spheres.buffer_m
-    rows, centres, bounds = [], [], []
-    for link in spheres.links:
-        ids = [k for k, n in enumerate(spheres.link_names) if n == link]
-        c = spheres.centers_link_m[ids]
-        middle = (c.min(0) + c.max(0)) / 2
-        rows.append(slice(ids[0], ids[-1] + 1))
-        centres.append(middle)
-        bounds.append(np.max(np.linalg.norm(c - middle, axis=1) + radii[ids]))
-    return spheres.links, rows, np.array(centres), np.array(bounds)
 
 
 def _every_kth(x: torch.Tensor, n: int, h: int, k: int) -> torch.Tensor:
@@ -208,21 +180,16 @@ class SmoothnessCost:
 
 
 class _SphereCost:
-    """What both collision costs share: buffered sphere radii and, per sphere link, a bounding
-    ball used for exact culling (centre in the link frame, radius)."""
+    """What both collision costs share: buffered sphere radii and the radii of the sphere
+    links' bounding balls, used for exact culling (their centres come in ``SphereStates``)."""
 
     def __init__(self, model: RobotModel, device: torch.device, dtype: torch.dtype) -> None:
         spheres = model.spheres
         self._radii_m = spheres.radii_m + spheres.buffer_m
         self._as_t = lambda a: torch.as_tensor(np.asarray(a), dtype=dtype, device=device)
         self._radius = self._as_t(self._radii_m).view(-1, 1)
-        self._arm_links, self._links, centres, bounds = link_bounding_balls(model)
-        self._bound_centre_link = self._as_t(centres)  # (L, 3) in each link's frame
+        self._arm_links, self._links, _, bounds = link_bounding_balls(model)
         self._bound_radius = self._as_t(bounds)  # (L,)
-
-    def _bound_centres(self, body_r_link: torch.Tensor, p_link: torch.Tensor) -> torch.Tensor:
-        """(L, 3, M) body-frame centres of the links' bounding balls."""
-        return p_link + (body_r_link * self._bound_centre_link[:, None, :, None]).sum(2)
 
 
 class SelfCollisionCost(_SphereCost):
@@ -277,12 +244,10 @@ class SelfCollisionCost(_SphereCost):
         inner = torch.maximum(torch.maximum(q[:, 0], q[:, 1]), q[:, 2]).clamp(max=0)
         return q.clamp(min=0).square().sum(1).sqrt() + inner
 
-    def state_cost(self, p: torch.Tensor, body_r_link: torch.Tensor, p_link: torch.Tensor
-                   ) -> torch.Tensor:
-        """(M,) unweighted cost of M states: spheres (S, 3, M), and the arm links' poses
-        (L, 3, 3, M), (L, 3, M) in the model's sphere-link order."""
+    def state_cost(self, g: SphereStates) -> torch.Tensor:
+        """(M,) unweighted cost of the M states of ``g``."""
         eta = self.config.activation_m
-        centre = self._bound_centres(body_r_link, p_link)
+        p, centre = g.p_spheres_body_m, g.p_bounds_body_m
         cost = torch.zeros(p.shape[-1], dtype=p.dtype, device=p.device)
         for a, b, rows_a, rows_b, radius in self._groups:
             bound = (centre[a] - centre[b]).square().sum(0).sqrt()
@@ -323,8 +288,7 @@ class SelfCollisionCost(_SphereCost):
     def __call__(self, s: RolloutState) -> torch.Tensor:
         n, h = s.shape
         k = self._stride
-        g = s.spheres(k)
-        cost = self.state_cost(g.p_spheres_body_m, g.body_R_link, g.p_link_body_m).view(n, -1)
+        cost = self.state_cost(s.spheres(k)).view(n, -1)
         return self.config.weight * _spread(cost, n, h, k)
 
 
@@ -347,12 +311,11 @@ class WorldCollisionCost(_SphereCost):
         """(S, M) signed distance of every sphere surface (centres (S, 3, M)) to the world."""
         return field.distance_body(p_spheres_body_m, world_R_body, p_body_world_m) - self._radius
 
-    def state_cost(self, p: torch.Tensor, body_r_link: torch.Tensor, p_link: torch.Tensor,
-                   world_R_body: torch.Tensor, p_body_world_m: torch.Tensor,
-                   field: TorchDistanceField) -> torch.Tensor:
-        """(M,) unweighted cost of M states (spheres (S, 3, M), sphere links' poses)."""
+    def state_cost(self, g: SphereStates, world_R_body: torch.Tensor,
+                   p_body_world_m: torch.Tensor, field: TorchDistanceField) -> torch.Tensor:
+        """(M,) unweighted cost of the M states of ``g``, the body posed at (R, p)."""
         eta = self.config.activation_m
-        centre = self._bound_centres(body_r_link, p_link)
+        p, centre = g.p_spheres_body_m, g.p_bounds_body_m
         bound = field.lower_bound_body(centre, self._bound_radius, world_R_body, p_body_world_m)
         near_mask = bound < eta  # (L, M)
         cost = torch.zeros(p.shape[-1], dtype=p.dtype, device=p.device)
@@ -373,9 +336,8 @@ class WorldCollisionCost(_SphereCost):
     def __call__(self, s: RolloutState) -> torch.Tensor:
         n, h = s.shape
         k = self._stride
-        g = s.spheres(k)
-        cost = self.state_cost(g.p_spheres_body_m, g.body_R_link, g.p_link_body_m,
-                               s.world_R_body, s.p_body_world_m, s.field).view(n, -1)
+        cost = self.state_cost(s.spheres(k), s.world_R_body, s.p_body_world_m,
+                               s.field).view(n, -1)
         return self.config.weight * _spread(cost, n, h, k)
 
 

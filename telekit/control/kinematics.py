@@ -19,7 +19,7 @@ import torch
 from telekit.robot.interface import ARM_JOINTS, GRIPPER_JOINT
 from telekit.robot.model import RobotModel
 
-__all__ = ["TorchKinematics", "KinematicsOutput"]
+__all__ = ["TorchKinematics", "KinematicsOutput", "SphereStates", "link_bounding_balls"]
 
 
 @dataclass(frozen=True)
@@ -35,6 +35,39 @@ class KinematicsOutput:
     body_R_link: torch.Tensor
     p_link_body_m: torch.Tensor
     p_spheres_body_m: torch.Tensor | None  #: None when computed with ``spheres=False``
+
+
+@dataclass(frozen=True)
+class SphereStates:
+    """Collision geometry of M states (batch-last, body frame), as the collision costs read it.
+
+    Attributes:
+        p_spheres_body_m: (S, 3, M) sphere centres, in the model's sphere order.
+        body_R_link: (L, 3, 3, M), p_link_body_m: (L, 3, M) poses of the sphere links.
+        p_bounds_body_m: (L, 3, M) centres of the links' bounding balls (``link_bounding_balls``).
+    """
+
+    p_spheres_body_m: torch.Tensor
+    body_R_link: torch.Tensor
+    p_link_body_m: torch.Tensor
+    p_bounds_body_m: torch.Tensor
+
+
+def link_bounding_balls(model: RobotModel) -> tuple[list[str], list[slice], np.ndarray,
+                                                     np.ndarray]:
+    """Per sphere link: its sphere slice, and a ball (centre in the link frame, radius) that
+    contains all its buffered spheres."""
+    spheres = model.spheres
+    radii = spheres.radii_m + spheres.buffer_m
+    rows, centres, bounds = [], [], []
+    for link in spheres.links:
+        ids = [k for k, n in enumerate(spheres.link_names) if n == link]
+        c = spheres.centers_link_m[ids]
+        middle = (c.min(0) + c.max(0)) / 2
+        rows.append(slice(ids[0], ids[-1] + 1))
+        centres.append(middle)
+        bounds.append(np.max(np.linalg.norm(c - middle, axis=1) + radii[ids]))
+    return spheres.links, rows, np.array(centres), np.array(bounds)
 
 
 class TorchKinematics:
@@ -101,6 +134,7 @@ class TorchKinematics:
         #: indices into ``links`` of the sphere links, in the model's sphere order
         self.sphere_links_index = torch.as_tensor([self.links.index(n) for n in sphere_links],
                                                   device=self.device)
+        self._bound_centre_link = as_tensor(link_bounding_balls(model)[2])  # (L, 3)
         self.tool_index = self.links.index(model.tool_link)
 
     def link_index(self, name: str) -> int:
@@ -137,6 +171,12 @@ class TorchKinematics:
             centres = self.sphere_centres(body_r_link[index], p_link[index])
         return KinematicsOutput(body_R_link=body_r_link, p_link_body_m=p_link,
                                 p_spheres_body_m=centres)
+
+    def sphere_states(self, body_r_link: torch.Tensor, p_link: torch.Tensor) -> SphereStates:
+        """Spheres and bounding-ball centres from the sphere links' poses (L, 3, 3, M), (L, 3, M)
+        in ``sphere_links_index`` order."""
+        bounds = p_link + (body_r_link * self._bound_centre_link[:, None, :, None]).sum(2)
+        return SphereStates(self.sphere_centres(body_r_link, p_link), body_r_link, p_link, bounds)
 
     def sphere_centres(self, body_r_link: torch.Tensor, p_link: torch.Tensor) -> torch.Tensor:
         """(S, 3, B) sphere centres from the sphere links' poses (L, 3, 3, B), (L, 3, B), in

@@ -36,7 +36,7 @@ def test_self_collision_culling_is_exact_and_counts_body_boxes(setup):
     model, kin, fk = setup
     cost = SelfCollisionCost(SelfCollisionCostConfig(), model, CPU, torch.float64)
     links = kin.sphere_links_index
-    ours = cost.state_cost(fk.p_spheres_body_m, fk.body_R_link[links], fk.p_link_body_m[links])
+    ours = cost.state_cost(kin.sphere_states(fk.body_R_link[links], fk.p_link_body_m[links]))
     spheres = model.spheres
     radii = spheres.radii_m + spheres.buffer_m
     p = fk.p_spheres_body_m.numpy()
@@ -53,8 +53,8 @@ def test_self_collision_culling_is_exact_and_counts_body_boxes(setup):
     torch.testing.assert_close(ours, arm + body)
     assert (body > 0).any(), "some random configurations must hit the body or legs"
     ready = kin.forward(torch.as_tensor([[0.0, -1.83, 2.566, 0.0, -0.736, 0.0]]).T)
-    assert cost.state_cost(ready.p_spheres_body_m, ready.body_R_link[links],
-                           ready.p_link_body_m[links]).item() == 0.0
+    assert cost.state_cost(kin.sphere_states(ready.body_R_link[links],
+                                             ready.p_link_body_m[links])).item() == 0.0
 
 
 def test_world_collision_culling_is_exact(setup):
@@ -69,7 +69,7 @@ def test_world_collision_culling_is_exact(setup):
     cost = WorldCollisionCost(WorldCollisionCostConfig(), model, CPU, torch.float64)
     links = kin.sphere_links_index
     eye, zero = torch.eye(3, dtype=torch.float64), torch.zeros(3, dtype=torch.float64)
-    ours = cost.state_cost(fk.p_spheres_body_m, fk.body_R_link[links], fk.p_link_body_m[links],
+    ours = cost.state_cost(kin.sphere_states(fk.body_R_link[links], fk.p_link_body_m[links]),
                            eye, zero, field)
     dense = smoothed_penetration(cost.distances(fk.p_spheres_body_m, eye, zero, field),
                                  0.10).sum(0)
