@@ -132,6 +132,7 @@ class TeleopLoop:
         self._last_hand: CameraFrame | None = None
         self._autonomous_since_s: float | None = None
         self._hold_q: np.ndarray | None = None
+        self._hold_reason: str | None = None
         self._gripper_command: float | None = None
         self._last_status = "ok"
         self.controller.set_body_pose(robot.world_T_body())
@@ -235,7 +236,7 @@ class TeleopLoop:
                              "no operator" if track is None or track.status != "ok"
                              else "operator lost")
         else:
-            self._hold_q = None
+            self._hold_q = self._hold_reason = None
             out = self.controller.step(joint_state, now)
             if out.status != "ok":
                 kind = "solve over budget" if out.status == "overrun" else out.reason
@@ -261,8 +262,10 @@ class TeleopLoop:
         """Freeze where the arm was when the hold began."""
         if self._hold_q is None:
             self._hold_q = q_rad.copy()
-        self.log.holds[reason] = self.log.holds.get(reason, 0) + 1
-        self.log.event(now, f"hold: {reason}")
+        self.log.holds[reason] = self.log.holds.get(reason, 0) + 1  # cycles held, per reason
+        if reason != self._hold_reason:  # one event when a hold starts or its reason changes
+            self._hold_reason = reason
+            self.log.event(now, f"hold: {reason}")
         self.controller.reset()
         return ControlOutput(position_rad=self._hold_q.copy(), velocity_rad_s=np.zeros(6),
                              status="hold", reason=reason, mode=self.controller.mode,
