@@ -7,10 +7,10 @@ import json
 from pathlib import Path
 
 import click
-import numpy as np
 from rich.console import Console
 
 from telekit.errors import UserError
+from telekit.stats import median_p95
 
 __all__ = ["COMMANDS"]
 
@@ -184,8 +184,7 @@ def _teleop_spot(hostname: str | None, dry_run: bool, synthetic: bool, base_url:
     solve = [c.solve_ms for c in log.cycles if c.status != "hold"] or [0.0]
     summary = {"backend": "spot-synthetic" if synthetic else "spot", "dry_run": dry_run,
                "cycles": len(log.cycles), "holds": log.holds,
-               "controller_ms": {"median": round(float(np.median(solve)), 3),
-                                 "p95": round(float(np.percentile(solve, 95)), 3)},
+               "controller_ms": median_p95(solve),
                "safety": safety.reason, "events": [[round(t, 2), e] for t, e in log.events]}
     if as_json:
         click.echo(json.dumps(summary))

@@ -22,13 +22,9 @@ from telekit.control.controller import ArmController
 from telekit.control.costs import TrackingCost
 from telekit.control.rollout import ArmRollout
 from telekit.errors import UserError
+from telekit.stats import median_p95
 
 __all__ = ["bench_mppi"]
-
-
-def _stats(samples_ms: list[float]) -> dict[str, float]:
-    return {"median": round(float(np.median(samples_ms)), 3),
-            "p95": round(float(np.percentile(samples_ms, 95)), 3)}
 
 
 def _timed(fn, repeats: int, warmup: int, device: torch.device) -> list[float]:
@@ -70,7 +66,7 @@ def bench_mppi(device: str = "cpu", particles: int = 400, horizon: int = 24, rep
     controller.set_distance_field(grid)
     controller.set_reference_world(p_target_world, 0.0)
     ours = _timed(lambda: controller.step(state, 0.0), repeats, warmup, torch_device)
-    result = {"step_ms": _stats(ours), "particles": particles, "horizon": horizon,
+    result = {"step_ms": median_p95(ours), "particles": particles, "horizon": horizon,
               "device": device, "threads": torch.get_num_threads(),
               "load_average_1min": round(os.getloadavg()[0], 2)}
     if peer:
@@ -79,7 +75,7 @@ def bench_mppi(device: str = "cpu", particles: int = 400, horizon: int = 24, rep
                              dtype=torch.float32, device=torch_device)
         theirs = _timed(lambda: solver.command(x0), repeats, warmup, torch_device)
         result["peer"] = {"name": "pytorch-mppi", "version": metadata.version("pytorch-mppi"),
-                          "step_ms": _stats(theirs)}
+                          "step_ms": median_p95(theirs)}
         result["speedup_vs_peer"] = round(float(np.median(theirs) / np.median(ours)), 2)
     return result
 

@@ -21,6 +21,7 @@ from telekit.control.controller import ArmController
 from telekit.errors import UserError
 from telekit.geometry.primitives import union_sdf
 from telekit.robot.interface import CAMERA_NAMES
+from telekit.stats import median_p95
 
 __all__ = ["ClearanceResult", "sweep_command_world", "run_clearance", "plot_clearance"]
 
@@ -162,10 +163,9 @@ def run_clearance(config: ControllerConfig | None = None, device: str = "cpu",
         wrist_min_distance_m=float(np.min(series["wrist"])),
         hand_min_distance_m=float(np.min(series["hand"])),
         contacts=contact_cycles, contact_pairs=tuple(sorted(pairs)),
-        free_space_tracking_error_m={"median": float(np.median(error[free])),
-                                     "p95": float(np.percentile(error[free], 95))},
+        free_space_tracking_error_m=median_p95(error[free], digits=None),
         final_tracking_error_m=float(error[-1]),
-        solve_ms={"median": float(np.median(solve)), "p95": float(np.percentile(solve, 95))},
+        solve_ms=median_p95(solve, digits=None),
         holds=holds, duration_s=round(float(t[-1]), 3), time_s=t, command_distance_m=command_d,
         wrist_distance_m=np.array(series["wrist"]), hand_distance_m=np.array(series["hand"]),
         map_source=map_source)

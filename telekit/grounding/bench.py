@@ -19,6 +19,7 @@ from telekit.grounding.reply import parse_grounding_reply
 from telekit.grounding.synthetic import VALVE, World, hand_pose, render
 from telekit.grounding.target import box_mask, mask_iou
 from telekit.grounding.trackers import TRACKERS
+from telekit.stats import median_p95
 
 __all__ = ["BenchRow", "run_grounding_bench"]
 
@@ -49,8 +50,8 @@ def _timed(fn, repeats: int) -> tuple[list[float], list]:
 
 
 def _row(name: str, times_ms: list[float], **accuracy) -> BenchRow:
-    return BenchRow(name, round(float(np.median(times_ms)), 3),
-                    round(float(np.percentile(times_ms, 95)), 3), len(times_ms), **accuracy)
+    stats = median_p95(times_ms)
+    return BenchRow(name, stats["median"], stats["p95"], len(times_ms), **accuracy)
 
 
 def _box_iou(a: np.ndarray, b: np.ndarray, shape) -> float:

@@ -19,6 +19,7 @@ from telekit.geometry.transforms import invert_transform, make_transform
 from telekit.mapping.config import MapperConfig
 from telekit.mapping.mapper import Mapper
 from telekit.mapping.query import TorchDistanceField
+from telekit.stats import median_p95
 
 __all__ = ["bench_map", "raycast_depth", "BENCH_BOXES", "BENCH_SPHERES", "bench_camera_poses"]
 
@@ -75,8 +76,7 @@ def bench_camera_poses(rng: np.random.Generator) -> list[np.ndarray]:
 
 
 def _stats(values_ms: list[float]) -> dict[str, float]:
-    return {"median": round(float(np.median(values_ms)), 3),
-            "p95": round(float(np.percentile(values_ms, 95)), 3), "n": len(values_ms)}
+    return {**median_p95(values_ms), "n": len(values_ms)}
 
 
 def bench_map(repeats: int = 20, threads: int = 2, device: str = "cpu", seed: int = 0) -> dict:

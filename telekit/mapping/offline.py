@@ -25,6 +25,7 @@ from telekit.geometry.transforms import transform_points
 from telekit.io.recording import CameraRecording, load_recording
 from telekit.mapping.config import MapperConfig
 from telekit.mapping.mapper import Mapper
+from telekit.stats import median_p95
 
 __all__ = ["RecordingMap", "map_recording", "save_map_npz", "write_mesh_ply",
            "parse_float_list", "MAX_VOXELS"]
@@ -75,8 +76,7 @@ class RecordingMap:
             "esdf_min_m": round(float(self.grid.sdf_m.min()), 4),
             "esdf_max_m": round(float(self.grid.sdf_m.max()), 4),
             "timings_s": {k: round(v, 4) for k, v in self.timings_s.items()},
-            "integrate_ms_per_frame": {"median": round(float(np.median(ms)), 3),
-                                       "p95": round(float(np.percentile(ms, 95)), 3)},
+            "integrate_ms_per_frame": median_p95(ms),
         }
 
 

@@ -15,6 +15,7 @@ from telekit.operator.config import OperatorConfig, SmootherConfig
 from telekit.operator.frames import OperatorFrame
 from telekit.operator.landmarks import MediaPipeLandmarker
 from telekit.operator.tracker import OperatorTracker
+from telekit.stats import median_p95
 
 __all__ = ["person_photo", "bench_track"]
 
@@ -33,12 +34,6 @@ def person_photo(width: int = 640, height: int = 480) -> np.ndarray:
     left, top = (width - side) // 2, (height - side) // 2
     return cv2.copyMakeBorder(photo, top, height - side - top, left, width - side - left,
                               cv2.BORDER_REPLICATE)
-
-
-def _stats(values_ms: list[float]) -> dict[str, float]:
-    array = np.asarray(values_ms)
-    return {"median": round(float(np.median(array)), 3),
-            "p95": round(float(np.percentile(array, 95)), 3)}
 
 
 def bench_track(frames: int = 60, warmup: int = 5, depth_m: float = 1.5) -> dict:
@@ -73,14 +68,14 @@ def bench_track(frames: int = 60, warmup: int = 5, depth_m: float = 1.5) -> dict
         samples["total"].append(total)
         samples["total_cpu"].append(total_cpu)
     landmarker.close()
-    total = _stats(samples["total"])
+    total = median_p95(samples["total"])
     return {
         "frames": frames,
         "image": "skimage.data.astronaut() scaled and padded to 640x480, flat depth",
         "threads": {"cpu_count": os.cpu_count(), "cv2": cv2.getNumThreads(),
                     "mediapipe": "its own graph threads (XNNPACK delegate)"},
         "load_average_1min": round(os.getloadavg()[0], 2),
-        "per_frame_ms": {name: _stats(values) for name, values in samples.items()},
+        "per_frame_ms": {name: median_p95(values) for name, values in samples.items()},
         "fps_median": round(1000.0 / total["median"], 1),
         "fps_p95": round(1000.0 / total["p95"], 1),
         "fps_cpu_time": round(1000.0 / float(np.median(samples["total_cpu"])), 1),
