@@ -8,9 +8,9 @@ from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from telekit.assets import asset_path
+from telekit.config_dict import read_yaml
 from telekit.errors import UserError
 from telekit.geometry.camera import PinholeIntrinsics
 from telekit.geometry.transforms import make_transform, rpy_to_matrix
@@ -94,7 +94,7 @@ def urdf_collision_shapes(urdf_path: Path) -> dict[str, list[tuple[str, tuple[fl
 def load_robot_model(config: str = "spot_arm.yaml") -> RobotModel:
     """Load a robot description from robots/ (default: the Spot-style arm)."""
     path = asset_path("robots", config)
-    data = yaml.safe_load(path.read_text())
+    data = read_yaml(path, "robot description")
     urdf = asset_path("robots", data["urdf"])
     cameras = {}
     for name, cam in data["cameras"].items():

@@ -6,8 +6,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import yaml
 
+from telekit.config_dict import read_yaml
 from telekit.errors import UserError
 
 __all__ = ["CollisionSpheres", "load_collision_spheres"]
@@ -50,10 +50,7 @@ class CollisionSpheres:
 
 
 def load_collision_spheres(path: Path) -> CollisionSpheres:
-    try:
-        data = yaml.safe_load(Path(path).read_text())
-    except (OSError, yaml.YAMLError) as exc:
-        raise UserError(f"{path}: cannot read collision spheres ({exc})") from None
+    data = read_yaml(path, "collision-sphere file") or {}
     links, centers, radii = [], [], []
     for link, entries in (data.get("spheres") or {}).items():
         for k, entry in enumerate(entries):
