@@ -74,9 +74,13 @@ class RolloutState:
         if stride not in self._spheres:
             n, h = self.shape
             index = self.kinematics.sphere_links_index
-            body_r_link = _every_kth(self.fk.body_R_link.index_select(0, index), n, h, stride)
-            p_link = _every_kth(self.fk.p_link_body_m.index_select(0, index), n, h, stride)
-            self._spheres[stride] = self.kinematics.sphere_states(body_r_link, p_link)
+
+            def sphere_links(x: torch.Tensor) -> torch.Tensor:  # one gather: links and steps
+                steps = x.view(*x.shape[:-1], n, h)[..., ::stride]
+                return steps.index_select(0, index).reshape(len(index), *x.shape[1:-1], -1)
+
+            self._spheres[stride] = self.kinematics.sphere_states(
+                sphere_links(self.fk.body_R_link), sphere_links(self.fk.p_link_body_m))
         return self._spheres[stride]
 
 

@@ -11,6 +11,7 @@ last axis is an order of magnitude faster than over trailing 3×3 blocks.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -151,10 +152,14 @@ class TorchKinematics:
         p_link = torch.empty(len(self.links), 3, batch, **options)
         for i, parent in enumerate(self._parent):
             variable = self._variable[i]
-            if variable >= 0:
-                angle = q_rad[variable] if variable < 6 else ones * gripper_rad
+            if 0 <= variable < 6:
+                angle = q_rad[variable]
                 basis = torch.stack([ones, torch.sin(angle), 1 - torch.cos(angle)])
                 local = (self._local[i] @ basis).view(3, 3, batch)
+            elif variable == 6:  # the finger: one angle for the whole batch
+                basis = self._local.new_tensor([1.0, math.sin(gripper_rad),
+                                                1 - math.cos(gripper_rad)])
+                local = (self._local[i] @ basis).view(3, 3, 1)
             else:
                 local = self._local[i][:, 0].view(3, 3, 1)
             if parent < 0:
