@@ -22,8 +22,8 @@ __all__ = ["COMMANDS"]
               help="MPPI horizon H (steps of 0.02 s).")
 @click.option("--repeats", type=int, default=30, show_default=True,
               help="Timed control steps per solver (count).")
-@click.option("--threads", type=int, default=2, show_default=True,
-              help="torch CPU threads (count).")
+@click.option("--threads", type=int, default=1, show_default=True,
+              help="torch CPU threads (count; 1 = what teleop and eval use).")
 @click.option("--no-peer", is_flag=True, help="Skip pytorch-mppi (time only this controller).")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON (times in ms).")
 def bench_mppi_command(device: str, particles: int, horizon: int, repeats: int, threads: int,
@@ -58,8 +58,8 @@ def bench_mppi_command(device: str, particles: int, horizon: int, repeats: int, 
               help="Controller YAML (default: the shipped telekit/config/control.yaml).")
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None,
               help="Write a PNG of signed distance [m] over time [s].")
-@click.option("--threads", type=int, default=2, show_default=True,
-              help="torch CPU threads (count).")
+@click.option("--threads", type=int, default=1, show_default=True,
+              help="torch CPU threads (count; 1 = what teleop and eval use).")
 @click.option("--map", "map_source", type=click.Choice(["truth", "live"]), default="truth",
               show_default=True, help="truth: the scene's exact distance field; live: the "
                                       "TSDF/ESDF built from the robot cameras at 2 Hz.")

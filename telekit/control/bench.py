@@ -41,7 +41,7 @@ def _timed(fn, repeats: int, warmup: int, device: torch.device) -> list[float]:
 
 
 def bench_mppi(device: str = "cpu", particles: int = 400, horizon: int = 24, repeats: int = 30,
-               warmup: int = 3, threads: int = 2, peer: bool = True) -> dict:
+               warmup: int = 3, threads: int = 1, peer: bool = True) -> dict:
     """Median/p95 of one control step (ms) of the controller and of pytorch-mppi."""
     from telekit.sim.sim_robot import SimRobot
 
