@@ -155,10 +155,11 @@ class VirtualOperator:
         self._hand: np.ndarray | None = None
         self._last_tool: tuple[float, np.ndarray] | None = None
         self.grasp_roll_rad = np.pi / 2 if task == "pick" else 0.0
-        #: where the person aims relative to the grasp point: for the upright drill grip, into
-        #: the middle of the open claw (rolled +90°, the finger is on the robot's right), so
-        #: that the fixed jaw clears the grip's face
-        self.aim_offset_body_m = np.array([0.0, -config.jaw_clearance_m, 0.0]) \
+        #: where the person aims the claw's tool point relative to the grasp point: for the
+        #: upright drill grip the claw is rolled +90° (fixed jaw on the robot's left, finger on
+        #: its right), and the person puts the grip into the open mouth, clear of the fixed
+        #: jaw, i.e. aims the tool point a little to the left of the grip
+        self.aim_offset_body_m = np.array([0.0, config.jaw_clearance_m, 0.0]) \
             if task == "pick" else np.zeros(3)
 
     # --------------------------------------------------------------------------- helpers
