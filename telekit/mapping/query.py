@@ -59,8 +59,15 @@ class TorchDistanceField:
                     corners.append(self.sdf_m[ix][:, iy][:, :, iz])
         cells = [max(n - 1, 1) for n in shape]
         object.__setattr__(self, "_packed", torch.stack(corners).reshape(8, -1))  # (8, cells)
+        # cell indices are computed in the field's float dtype (int64 arithmetic is several
+        # times slower on a CPU); exact while the count of cells fits the mantissa
+        exact = round(2 / torch.finfo(self.sdf_m.dtype).eps)  # 2^24 for float32
+        if cells[0] * cells[1] * cells[2] > exact:
+            raise ValueError(f"distance grid of {tuple(shape)} voxels is too large for "
+                             f"{self.sdf_m.dtype} queries (at most {exact} cells)")
         object.__setattr__(self, "_cell_strides",
-                           torch.tensor([cells[1] * cells[2], cells[2], 1], device=device))
+                           torch.tensor([cells[1] * cells[2], cells[2], 1], device=device,
+                                        dtype=self.sdf_m.dtype))
         object.__setattr__(self, "_upper", torch.tensor([n - 1 for n in shape], device=device,
                                                         dtype=self.sdf_m.dtype))
         object.__setattr__(self, "_upper_cell", torch.tensor([c - 1 for c in cells],
@@ -78,13 +85,15 @@ class TorchDistanceField:
 
     def distance(self, points_world_m: torch.Tensor) -> torch.Tensor:
         """Trilinear signed distance (...,) at (..., 3) world points."""
-        c, (tx, ty, tz), inside, batch = self._cells(points_world_m)
-        return torch.where(inside, self._trilinear(c, tx, ty, tz), self.outside_m).reshape(batch)
+        g, batch = self._world_index(points_world_m)
+        c, (tx, ty, tz), outside = self._cells_of(g)
+        return torch.where(outside, self.outside_m, self._trilinear(c, tx, ty, tz)).reshape(batch)
 
     def distance_and_gradient(self, points_world_m: torch.Tensor
                               ) -> tuple[torch.Tensor, torch.Tensor]:
         """Signed distance (...,) and its gradient (..., 3) w.r.t. the world points."""
-        c, (tx, ty, tz), inside, batch = self._cells(points_world_m)
+        g, batch = self._world_index(points_world_m)
+        c, (tx, ty, tz), outside = self._cells_of(g)
         dx = c[4:] - c[:4]                                 # (4, N) ∂/∂tx per (y, z) corner
         cx = c[:4] + dx * tx
         dy = cx[2:] - cx[:2]                               # (2, N) ∂/∂ty per z corner
@@ -94,8 +103,8 @@ class TorchDistanceField:
         d = cxy[0] + dz * tz
         grad = torch.stack([dxy[0] + (dxy[1] - dxy[0]) * tz, dy[0] + (dy[1] - dy[0]) * tz, dz],
                            dim=-1) / self.voxel_size_m
-        d = torch.where(inside, d, self.outside_m).reshape(batch)
-        grad = torch.where(inside[:, None], grad, 0.0).reshape(*batch, 3)
+        d = torch.where(outside, self.outside_m, d).reshape(batch)
+        grad = torch.where(outside[:, None], 0.0, grad).reshape(*batch, 3)
         return d, grad
 
     def distance_body(self, points_body_m: torch.Tensor, world_R_body: torch.Tensor,
@@ -103,9 +112,9 @@ class TorchDistanceField:
         """Trilinear signed distance (S, M) at batch-last (S, 3, M) points given in a frame
         posed at (R, p) in the world (the controller's layout: contiguous (S, M) planes)."""
         g = self._index_planes(points_body_m, world_R_body, p_body_world_m)
-        c, (tx, ty, tz), inside = self._cells_of(g.reshape(3, -1))
-        return torch.where(inside, self._trilinear(c, tx, ty, tz),
-                           self.outside_m).view(g.shape[1:])
+        c, (tx, ty, tz), outside = self._cells_of(g.reshape(3, -1))
+        return self._trilinear(c, tx, ty, tz).masked_fill_(outside, self.outside_m).view(
+            g.shape[1:])
 
     def lower_bound_body(self, centres_body_m: torch.Tensor, radii_m: torch.Tensor,
                          world_R_body: torch.Tensor, p_body_world_m: torch.Tensor
@@ -119,11 +128,12 @@ class TorchDistanceField:
         """
         g = self._index_planes(centres_body_m, world_R_body, p_body_world_m)
         margin = (radii_m / self.voxel_size_m).view(1, -1, 1)
-        inside = ((g >= margin - 1e-6) & (g <= self._upper.view(3, 1, 1) - margin + 1e-6)
-                  ).all(dim=0)
+        # per axis, how far the ball stays inside the sample box (in voxels; < 0: it leaves)
+        room = torch.minimum(g, self._upper.view(3, 1, 1) - g) - margin
+        leaves = torch.minimum(torch.minimum(room[0], room[1]), room[2]) < -1e-6
         c, (tx, ty, tz), _ = self._cells_of(g.reshape(3, -1))
         bound = self._trilinear(c, tx, ty, tz).view(g.shape[1:]) - 3 ** 0.5 * radii_m.view(-1, 1)
-        return torch.where(inside, bound, -torch.inf)
+        return bound.masked_fill_(leaves, -torch.inf)
 
     def _index_planes(self, points: torch.Tensor, world_R_body: torch.Tensor,
                       p_body_world_m: torch.Tensor) -> torch.Tensor:
@@ -140,21 +150,24 @@ class TorchDistanceField:
         cxy = cx[:2] + (cx[2:] - cx[:2]) * ty              # (2, N): corners z after y
         return cxy[0] + (cxy[1] - cxy[0]) * tz
 
-    def _cells(self, points_world_m: torch.Tensor
-               ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Size]:
-        """Corner samples (8, N), offsets in the cell (3, N), inside mask (N,), batch shape."""
+    def _world_index(self, points_world_m: torch.Tensor) -> tuple[torch.Tensor, torch.Size]:
+        """(3, N) grid index coordinates of (..., 3) world points, and their batch shape."""
         points = torch.as_tensor(points_world_m, device=self.sdf_m.device, dtype=self.sdf_m.dtype)
-        batch = points.shape[:-1]
         g = ((points.reshape(-1, 3) - self.origin_world_m) / self.voxel_size_m).T
-        return (*self._cells_of(g), batch)
+        return g, points.shape[:-1]
 
     def _cells_of(self, g: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        """Corner samples (8, N), offsets in the cell (3, N) and inside mask (N,) of (3, N)
-        grid index coordinates."""
-        upper = self._upper.view(3, 1)
-        inside = ((g >= -1e-6) & (g <= upper + 1e-6)).all(dim=0)  # round-off at faces
-        i0 = torch.minimum(torch.floor(g).detach().clamp(min=0), self._upper_cell.view(3, 1))
-        t = torch.clamp(g - i0, 0.0, 1.0)
-        i = i0.long()
-        cell = (i[0] * self._cell_strides[0] + i[1] * self._cell_strides[1]) + i[2]
-        return self._packed.index_select(1, cell), t, inside
+        """Corner samples (8, N), offsets in the cell (3, N) and outside mask (N,) of (3, N)
+        grid index coordinates.
+
+        Points are clamped into the sample box first, so every offset lies in [0, 1]; a point
+        is outside when clamping moved it (by more than round-off at the faces).
+        """
+        clamped = torch.minimum(g.clamp(min=0), self._upper.view(3, 1))
+        i0 = torch.minimum(clamped.floor(), self._upper_cell.view(3, 1))
+        t = clamped - i0
+        strides = self._cell_strides
+        cell = (i0[0] * strides[0] + i0[1] * strides[1] + i0[2]).long()
+        moved = (g - clamped).abs()
+        outside = moved[0] + moved[1] + moved[2] > 1e-6
+        return self._packed.index_select(1, cell), t, outside

@@ -123,3 +123,9 @@ def test_body_frame_queries_match_world_queries_and_bound_holds():
                                 p_body_world)[0]
         finite = torch.isfinite(bound[s])
         assert finite.any() and torch.all(bound[s][finite] <= d[finite] + 1e-9)
+
+
+def test_grid_too_large_for_float_cell_indices_is_refused():
+    grid = _grid(shape=(20, 20, 20))  # 19³ = 6859 cells > 2048, the float16 limit
+    with pytest.raises(ValueError, match="too large for torch.float16"):
+        TorchDistanceField.from_grid(grid, dtype=torch.float16)
