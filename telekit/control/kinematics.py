@@ -74,9 +74,11 @@ def link_bounding_balls(model: RobotModel) -> tuple[list[str], list[slice], np.n
 class TorchKinematics:
     """Forward kinematics of the arm for batches of joint angles (``ARM_JOINTS`` order).
 
-    Each revolute joint's local rotation is ``F·Rot(a, q) = F + sin q·F[a]× + (1 − cos q)·F[a]×²``
-    (Rodrigues with the fixed origin rotation ``F`` folded in), so one small matrix product per
-    joint gives all B local rotations.
+    A joint whose origin has no rotation and whose axis is a coordinate axis ±e_k (every joint
+    of the Spot arm) rotates two columns of its parent's orientation: R·Rot_k(q) keeps column k
+    and turns columns (a, b) = (k+1, k+2) by q. Any other joint uses Rodrigues with the fixed
+    origin rotation ``F`` folded in, ``F·Rot(a, q) = F + sin q·F[a]× + (1 − cos q)·F[a]×²``,
+    and a full 3×3 product.
 
     Args:
         model: the robot model (URDF tree and collision spheres).
@@ -105,7 +107,11 @@ class TorchKinematics:
         # joint variable: arm joint 0..5, 6 for the gripper finger, -1 for a fixed joint
         variables = {name: i for i, name in enumerate(ARM_JOINTS)} | {GRIPPER_JOINT: 6}
         self._variable = []
-        local, fixed_p = [], []
+        #: per joint: (k, sign) when F = I and the axis is sign·e_k (sign 0: a fixed joint), else
+        #: None; and the non-zero components (j, t_j) of the origin's translation
+        self._axis: list[tuple[int, int] | None] = []
+        self._offset: list[list[tuple[int, float]]] = []
+        local = []
         for joint in joints:
             if joint.kind == "prismatic":
                 raise ValueError(f"joint {joint.name}: prismatic joints are not supported")
@@ -117,10 +123,19 @@ class TorchKinematics:
             # rows: 9 entries of the local rotation; columns: coefficients of [1, sin q, 1-cos q]
             local.append(np.stack([fixed.reshape(9), (fixed @ skew).reshape(9),
                                    (fixed @ skew @ skew).reshape(9)], axis=1))
-            fixed_p.append(joint.parent_T_joint[:3, 3])
+            k = int(np.argmax(np.abs(joint.axis)))
+            on_axis = np.allclose(np.abs(joint.axis), np.eye(3)[k], atol=1e-12)
+            if not np.allclose(fixed, np.eye(3), atol=1e-12):
+                self._axis.append(None)
+            elif not moving:
+                self._axis.append((0, 0))
+            else:
+                self._axis.append((k, int(np.sign(joint.axis[k]))) if on_axis else None)
+            self._offset.append([(j, float(t)) for j, t in enumerate(joint.parent_T_joint[:3, 3])
+                                 if t != 0.0])
         as_tensor = lambda a: torch.as_tensor(np.asarray(a), dtype=dtype, device=self.device)  # noqa: E731
         self._local = as_tensor(local)  # (J, 9, 3)
-        self._fixed_p = as_tensor(fixed_p)  # (J, 3)
+        self._identity = torch.eye(3, dtype=dtype, device=self.device).view(3, 3, 1)
         spheres = model.spheres
         self.sphere_link_index = torch.as_tensor([self.links.index(n) for n in spheres.link_names],
                                                  device=self.device)
@@ -147,35 +162,60 @@ class TorchKinematics:
         sphere centres only with ``spheres`` (else see :meth:`sphere_centres`)."""
         batch = q_rad.shape[-1]
         options = {"dtype": self.dtype, "device": self.device}
-        ones = torch.ones(batch, **options)
         body_r_link = torch.empty(len(self.links), 3, 3, batch, **options)
         p_link = torch.empty(len(self.links), 3, batch, **options)
         for i, parent in enumerate(self._parent):
-            variable = self._variable[i]
-            if 0 <= variable < 6:
-                angle = q_rad[variable]
-                basis = torch.stack([ones, torch.sin(angle), 1 - torch.cos(angle)])
-                local = (self._local[i] @ basis).view(3, 3, batch)
-            elif variable == 6:  # the finger: one angle for the whole batch
-                basis = self._local.new_tensor([1.0, math.sin(gripper_rad),
-                                                1 - math.cos(gripper_rad)])
-                local = (self._local[i] @ basis).view(3, 3, 1)
-            else:
-                local = self._local[i][:, 0].view(3, 3, 1)
+            parent_r = self._identity if parent < 0 else body_r_link[parent]
+            p = p_link[i]
             if parent < 0:
-                body_r_link[i] = local
-                p_link[i] = self._fixed_p[i].view(3, 1)
+                p.zero_()
             else:
-                parent_r = body_r_link[parent]
-                torch.sum(parent_r[:, :, None, :] * local[None, :, :, :], 1, out=body_r_link[i])
-                torch.add(p_link[parent], (parent_r * self._fixed_p[i].view(1, 3, 1)).sum(1),
-                          out=p_link[i])
+                p.copy_(p_link[parent])
+            for j, t in self._offset[i]:  # p = p_parent + R_parent t
+                p.add_(parent_r[:, j], alpha=t)
+            variable = self._variable[i]
+            angle = q_rad[variable] if 0 <= variable < 6 else gripper_rad
+            if self._axis[i] is None:
+                body_r_link[i] = self._rotate(parent_r, i, variable, angle, batch)
+            else:
+                self._rotate_columns(parent_r, *self._axis[i], angle, out=body_r_link[i])
         centres = None
         if spheres:
             index = self.sphere_links_index
             centres = self.sphere_centres(body_r_link[index], p_link[index])
         return KinematicsOutput(body_R_link=body_r_link, p_link_body_m=p_link,
                                 p_spheres_body_m=centres)
+
+    @staticmethod
+    def _rotate_columns(parent_r: torch.Tensor, k: int, sign: int,
+                        angle: torch.Tensor | float, out: torch.Tensor) -> None:
+        """out = parent_r·Rot(sign·e_k, angle): column k kept, columns (a, b) turned."""
+        out[:, k] = parent_r[:, k]
+        if sign == 0:  # a fixed joint without rotation
+            out[:, (k + 1) % 3] = parent_r[:, (k + 1) % 3]
+            out[:, (k + 2) % 3] = parent_r[:, (k + 2) % 3]
+            return
+        if isinstance(angle, torch.Tensor):
+            cos, sin = torch.cos(angle), sign * torch.sin(angle)
+        else:
+            cos, sin = math.cos(angle), sign * math.sin(angle)
+        a, b = (k + 1) % 3, (k + 2) % 3
+        col_a, col_b = parent_r[:, a], parent_r[:, b]
+        torch.add(col_a * cos, col_b * sin, out=out[:, a])
+        torch.sub(col_b * cos, col_a * sin, out=out[:, b])
+
+    def _rotate(self, parent_r: torch.Tensor, i: int, variable: int,
+                angle: torch.Tensor | float, batch: int) -> torch.Tensor:
+        """parent_r·F·Rot(a, angle) of joint i in general (Rodrigues, one 3×3 product)."""
+        if variable < 0:
+            local = self._local[i][:, 0].view(3, 3, 1)
+        elif isinstance(angle, torch.Tensor):
+            basis = torch.stack([torch.ones_like(angle), torch.sin(angle), 1 - torch.cos(angle)])
+            local = (self._local[i] @ basis).view(3, 3, batch)
+        else:
+            basis = self._local.new_tensor([1.0, math.sin(angle), 1 - math.cos(angle)])
+            local = (self._local[i] @ basis).view(3, 3, 1)
+        return (parent_r[:, :, None, :] * local[None, :, :, :]).sum(1)
 
     def sphere_states(self, body_r_link: torch.Tensor, p_link: torch.Tensor) -> SphereStates:
         """Spheres and bounding-ball centres from the sphere links' poses (L, 3, 3, M), (L, 3, M)

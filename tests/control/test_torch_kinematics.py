@@ -80,3 +80,17 @@ def test_fk_cuda_matches_cpu(model):
     cpu = TorchKinematics(model).forward(configs).p_spheres_body_m
     gpu = TorchKinematics(model, device="cuda").forward(configs.cuda()).p_spheres_body_m
     torch.testing.assert_close(gpu.cpu(), cpu, atol=1e-5, rtol=0)
+
+
+def test_general_joint_path_equals_the_axis_aligned_one(model):
+    """Joints with a rotated origin or an oblique axis take the general Rodrigues path; forced
+    onto it, the Spot arm (all axis-aligned) gives the same poses."""
+    fast = TorchKinematics(model, dtype=torch.float64, extra_links=("hand_optical",))
+    general = TorchKinematics(model, dtype=torch.float64, extra_links=("hand_optical",))
+    assert None in fast._axis  # the camera mount has a rotated origin
+    general._axis = [None] * len(general._axis)
+    configs = torch.as_tensor(_random_configs(model, 16, seed=4).T)
+    a, b = fast.forward(configs, -0.4), general.forward(configs, -0.4)
+    torch.testing.assert_close(a.body_R_link, b.body_R_link, atol=1e-12, rtol=0)
+    torch.testing.assert_close(a.p_link_body_m, b.p_link_body_m, atol=1e-12, rtol=0)
+    torch.testing.assert_close(a.p_spheres_body_m, b.p_spheres_body_m, atol=1e-12, rtol=0)
