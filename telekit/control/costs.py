@@ -117,6 +117,16 @@ def _spread(cost: torch.Tensor, n: int, h: int, k: int) -> torch.Tensor:
     return out
 
 
+def _squared_distances(p_a: torch.Tensor, p_b: torch.Tensor) -> torch.Tensor:
+    """(A, B, M) squared distances between (A, 3, M) and (B, 3, M) points, per coordinate
+    (a third of the memory traffic of differencing all three at once)."""
+    total = None
+    for k in range(3):
+        diff = p_a[:, None, k] - p_b[None, :, k]
+        total = diff * diff if total is None else total.addcmul_(diff, diff)
+    return total
+
+
 class TrackingCost:
     """(i) w_p‖p_tool − p_ref‖ + w_φ·2|sin((φ − φ_ref)/2)| + w_a‖x_tool − a‖, last step ×(1+s).
 
@@ -216,7 +226,8 @@ class SelfCollisionCost(_SphereCost):
         spheres = model.spheres
         radii, as_t = self._radii_m, self._as_t
         arm_links, slices = self._arm_links, self._links
-        self._groups = []  # (link a, link b, sphere slice a, sphere slice b, radius sums)
+        # (link a, link b, sphere slice a, sphere slice b, radius sums, (sums + η)²)
+        self._groups = []
         pairs = {tuple(p) for p in spheres.self_collision_pairs().tolist()}
         ranges = dict(zip(arm_links, slices, strict=True))
         rows = {link: list(range(r.start, r.stop)) for link, r in ranges.items()}
@@ -228,22 +239,33 @@ class SelfCollisionCost(_SphereCost):
                     if checked != {True}:
                         raise ValueError(f"sphere pairs of {link_a}/{link_b} are partly ignored")
                     radius = radii[rows[link_a]][:, None] + radii[rows[link_b]][None, :]
+                    reach = radius + config.activation_m
                     self._groups.append((a, b, ranges[link_a], ranges[link_b],
-                                         as_t(radius)[..., None]))
+                                         as_t(radius)[..., None], as_t(reach * reach)[..., None]))
         boxes = [(size, pose) for kind, size, pose in
                  urdf_collision_shapes(model.urdf_path).get(model.tree.root, []) if kind == "box"]
-        self._box_r = as_t([p[:3, :3] for _, p in boxes])  # (K, 3, 3) body_R_box
+        # rows 3k..3k+2: box_R_body of box k, so one product maps points into every box
+        self._box_r_rows = as_t([p[:3, :3].T for _, p in boxes]).view(-1, 3)
         self._box_p_local = as_t([p[:3, :3].T @ p[:3, 3] for _, p in boxes]).view(-1, 3, 1)
         self._box_half = as_t([s for s, _ in boxes]).view(-1, 3, 1) / 2
         self._body_links = []  # (link, its sphere slice)
         for a, link in enumerate(arm_links):
             if link not in spheres.body_ignore_links and boxes:
                 self._body_links.append((a, ranges[link]))
+        self._body_link_index = torch.as_tensor([a for a, _ in self._body_links],
+                                                dtype=torch.long, device=device)
+        # the boxes' common axis-aligned bounding box, for culling (their union lies inside it)
+        signs = np.array(list(np.ndindex(2, 2, 2))) * 2 - 1  # (8, 3) corners of a unit box
+        corners = np.array([pose[:3, :3] @ (sign * np.asarray(size) / 2) + pose[:3, 3]
+                            for size, pose in boxes for sign in signs]).reshape(-1, 3)
+        low, high = (corners.min(0), corners.max(0)) if boxes else (np.zeros(3), np.zeros(3))
+        self._hull_centre = as_t((low + high) / 2).view(3, 1)
+        self._hull_half = as_t((high - low) / 2).view(3, 1)
         self._stride = config.horizon_stride
 
     def _box_distance(self, p_body_m: torch.Tensor) -> torch.Tensor:
         """(K, M) signed distance of (3, M) points to each body box."""
-        local = torch.einsum("kji,jm->kim", self._box_r, p_body_m) - self._box_p_local
+        local = (self._box_r_rows @ p_body_m).view(-1, 3, p_body_m.shape[-1]) - self._box_p_local
         q = local.abs() - self._box_half
         inner = torch.maximum(torch.maximum(q[:, 0], q[:, 1]), q[:, 2]).clamp(max=0)
         return q.clamp(min=0).square().sum(1).sqrt() + inner
@@ -253,18 +275,23 @@ class SelfCollisionCost(_SphereCost):
         eta = self.config.activation_m
         p, centre = g.p_spheres_body_m, g.p_bounds_body_m
         cost = torch.zeros(p.shape[-1], dtype=p.dtype, device=p.device)
-        for a, b, rows_a, rows_b, radius in self._groups:
+        for a, b, rows_a, rows_b, radius, reach_squared in self._groups:
             bound = (centre[a] - centre[b]).square().sum(0).sqrt()
             near = self._near(bound - self._bound_radius[a] - self._bound_radius[b] < eta)
             if near is None or near.numel():
-                pa, pb = self._take(p[rows_a], near), self._take(p[rows_b], near)
-                squared = (pa[:, None] - pb[None]).square().sum(2)
-                if bool((squared < (radius + eta).square()).any()):  # else all pairs cost 0
+                squared = _squared_distances(self._take(p[rows_a], near),
+                                             self._take(p[rows_b], near))
+                if bool((squared - reach_squared).amin() < 0):  # else all pairs cost 0
                     d = squared.sqrt() - radius
                     self._add(cost, near, smoothed_penetration(d, eta).sum((0, 1)))
-        for a, rows in self._body_links:
-            bound = self._box_distance(centre[a]).min(0).values - self._bound_radius[a]
-            near = self._near(bound < eta)
+        if self._body_links:  # the body links' bounding balls against the boxes' hull
+            balls = centre.index_select(0, self._body_link_index)  # (L, 3, M)
+            outside = ((balls - self._hull_centre).abs() - self._hull_half).clamp(min=0)
+            hull_distance = outside.square().sum(1).sqrt()  # 0 inside the hull: a lower bound
+            near_body = (hull_distance
+                         - self._bound_radius[self._body_link_index].view(-1, 1)) < eta
+        for n, (_, rows) in enumerate(self._body_links):
+            near = self._near(near_body[n])
             if near is None or near.numel():
                 pn = self._take(p[rows], near)  # (n, 3, m)
                 d = self._box_distance(pn.transpose(0, 1).reshape(3, -1)).view(
