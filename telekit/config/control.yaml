@@ -39,8 +39,10 @@ costs:
     horizon_stride: 2
   world_collision:          # (iv) arm spheres vs the distance field
     weight: 10000.0
-    activation_m: 0.05
+    activation_m: 0.10
     horizon_stride: 2
+    approach_activation_m: 0.05   # η while the tool is within approach_radius_m of {G}
+    approach_radius_m: 0.4
   terminal:
     weight_velocity: 10.0
 assist:                     # Eq. (pf)

@@ -95,6 +95,10 @@ class WorldCollisionCostConfig:
     weight: float = 10000.0
     activation_m: float = 0.10  #: η: cost (η − d)²/(2η) for 0 < d ≤ η, η/2 − d below 0
     horizon_stride: int = 2  #: every k-th step (< 10 cm of motion per 2 steps = activation)
+    #: η while the tool is within ``approach_radius_m`` of the grasp frame {G}: small enough
+    #: for the claw to reach a target standing on its support (the support stays an obstacle)
+    approach_activation_m: float = 0.05
+    approach_radius_m: float = 0.4
 
 
 @dataclass(frozen=True)

@@ -178,7 +178,7 @@ class ArmController:
             roll_target_rad=self._roll_rad,
             gripper_rad=joint_state.gripper_open_fraction * self.rollout.gripper_lower_rad,
             world_R_body=t(self._world_T_body[:3, :3]), p_body_world_m=t(self._world_T_body[:3, 3]),
-            field=self._field)
+            field=self._field, world_activation_m=self._world_activation(q))
         previous_plan = self.mppi.mean.clone()  # last cycle's plan, already shifted
         start = time.perf_counter()
         self.mppi.optimize()
@@ -210,6 +210,16 @@ class ArmController:
         if self._p_grasp_world is None:
             return None
         return transform_points(invert_transform(self._world_T_body), self._p_grasp_world)
+
+    def _world_activation(self, q: np.ndarray) -> float:
+        """World-collision η: the approach value while the tool is near the grasp frame."""
+        config = self.config.costs.world_collision
+        p_grasp = self._p_grasp_body()
+        if p_grasp is None:
+            return config.activation_m
+        p_tool = self.model.body_T_link(q)[self.model.tool_link][:3, 3]
+        near = np.linalg.norm(p_tool - p_grasp) <= config.approach_radius_m
+        return config.approach_activation_m if near else config.activation_m
 
     def _tracked_reference(self, now_s: float) -> tuple[np.ndarray | None, str]:
         p_grasp = self._p_grasp_body()

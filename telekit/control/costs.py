@@ -48,6 +48,7 @@ class RolloutState:
         roll_target_rad: tracked gripper roll φ.
         world_R_body: (3, 3), p_body_world_m: (3,) pose of the body in the world.
         field: distance field of the environment (world frame).
+        world_activation_m: η of the world-collision cost.
     """
 
     q_rad: torch.Tensor
@@ -60,6 +61,7 @@ class RolloutState:
     world_R_body: torch.Tensor
     p_body_world_m: torch.Tensor
     field: TorchDistanceField
+    world_activation_m: float
     kinematics: TorchKinematics
     _spheres: dict[int, SphereStates] = dataclasses.field(default_factory=dict, repr=False,
                                                           compare=False)
@@ -343,9 +345,11 @@ class WorldCollisionCost(_SphereCost):
         return field.distance_body(p_spheres_body_m, world_R_body, p_body_world_m) - self._radius
 
     def state_cost(self, g: SphereStates, world_R_body: torch.Tensor,
-                   p_body_world_m: torch.Tensor, field: TorchDistanceField) -> torch.Tensor:
-        """(M,) unweighted cost of the M states of ``g``, the body posed at (R, p)."""
-        eta = self.config.activation_m
+                   p_body_world_m: torch.Tensor, field: TorchDistanceField,
+                   activation_m: float) -> torch.Tensor:
+        """(M,) unweighted cost of the M states of ``g``, the body posed at (R, p), with
+        activation distance η = ``activation_m``."""
+        eta = activation_m
         p, centre = g.p_spheres_body_m, g.p_bounds_body_m
         bound = field.lower_bound_body(centre, self._bound_radius, world_R_body, p_body_world_m)
         near_mask = bound < eta  # (L, M)
@@ -368,7 +372,7 @@ class WorldCollisionCost(_SphereCost):
         n, h = s.shape
         k = self._stride
         cost = self.state_cost(s.spheres(k), s.world_R_body, s.p_body_world_m,
-                               s.field).view(n, -1)
+                               s.field, s.world_activation_m).view(n, -1)
         return self.config.weight * _spread(cost, n, h, k)
 
 

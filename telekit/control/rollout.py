@@ -49,6 +49,7 @@ class RolloutGoal:
     world_R_body: torch.Tensor  #: (3, 3)
     p_body_world_m: torch.Tensor  #: (3,)
     field: TorchDistanceField
+    world_activation_m: float  #: η of the world-collision cost this cycle
 
 
 class ArmRollout:
@@ -100,7 +101,8 @@ class ArmRollout:
                             tool_index=self.kinematics.tool_index,
                             p_target_body_m=g.p_target_body_m, roll_target_rad=g.roll_target_rad,
                             world_R_body=g.world_R_body, p_body_world_m=g.p_body_world_m,
-                            field=g.field, kinematics=self.kinematics)
+                            field=g.field, world_activation_m=g.world_activation_m,
+                            kinematics=self.kinematics)
 
     def cost(self, qdd_rad_s2: torch.Tensor) -> torch.Tensor:
         """Total cost (N,) of acceleration particles (6, N, H)."""

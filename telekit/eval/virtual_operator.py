@@ -42,6 +42,8 @@ class VirtualOperatorConfig:
             passes it (the grip then sits in the middle of the open claw).
         settled_speed_m_s: the person judges the remaining error only once the claw moves
             slower than this (they wait for the robot to catch up with their hand).
+        set_down_clearance_m: how far above the place surface the person lowers the object's
+            base before opening the claw (they hold it at the height they grasped it).
         max_corrections: corrective movements before the person closes the claw anyway.
         gesture_hold_s: how long a command gesture is shown.
         grounding_wait_s: the longest the person holds still waiting for the grounding.
@@ -61,7 +63,8 @@ class VirtualOperatorConfig:
     correction_gain: float = 0.7
     dead_zone_m: float = 0.012
     settled_speed_m_s: float = 0.03
-    jaw_clearance_m: float = 0.015
+    jaw_clearance_m: float = 0.025
+    set_down_clearance_m: float = 0.015
     max_corrections: int = 3
     gesture_hold_s: float = 0.6
     grounding_wait_s: float = 8.0
@@ -231,6 +234,8 @@ class VirtualOperator:
             st.segment = None
             if self._elapsed(now) >= cfg.gesture_hold_s:
                 st.grasp_hand_m = self._hand.copy()
+                # how high above the object's base the person holds it (to set it down later)
+                st.extra["hold_height_m"] = self._hand[2] - view.target_centre_body_m[2]
                 self._enter("turn" if self.task == "valve" else "lift", now)
         elif phase == "open":
             gesture = "open_palm"
@@ -261,6 +266,8 @@ class VirtualOperator:
             gesture = "closed_fist"
             if self._elapsed(now) >= cfg.gesture_hold_s + 0.4:
                 st.grasp_hand_m = self._hand.copy()
+                # how high above the object's base the person holds it (to set it down later)
+                st.extra["hold_height_m"] = self._hand[2] - view.target_centre_body_m[2]
                 self._enter("turn" if self.task == "valve" else "lift", now)
         elif phase == "turn":
             if "wheel_start_rad" not in st.extra:
@@ -292,7 +299,8 @@ class VirtualOperator:
                 self._enter("carry", now)
         elif phase == "carry":
             if segment_done:
-                self._reach(now, view.place_body_m + [0.0, 0.0, 0.12], cfg.approach_speed_m_s,
+                set_down = st.extra["hold_height_m"] + cfg.set_down_clearance_m
+                self._reach(now, view.place_body_m + [0.0, 0.0, set_down], cfg.approach_speed_m_s,
                             overshoot=False)
                 self._enter("lower", now)
         elif phase == "lower":

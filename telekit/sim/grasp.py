@@ -3,11 +3,12 @@ held between the closed jaws.
 
 PyBullet friction grasps of thin rims and compound tools slip unpredictably, so a grasp is
 modelled as a rigid constraint between the gripper and the object, created when (i) the claw is
-commanded closed, (ii) the moving finger touches the object and (iii) the object lies in the jaw's
-mouth: its point nearest the fixed jaw plate is over the plate's inner face (within its length and
-width) and at most ``mouth_depth_m`` above it, i.e. between the jaws. (A real claw squeezing a
-fixed rim pulls the compliant arm onto it; the simulated arm is stiff, so the gap to the fixed
-jaw is allowed.) Closing fully without that is a grasp on nothing. Opening the claw releases the
+commanded closed, (ii) the moving finger, closed far enough to face the jaw, touches the object
+and (iii) the object lies in the jaw's
+mouth: a grid of rays cast from the fixed jaw plate's inner face along its normal hits it within
+``mouth_depth_m``, i.e. it is between the jaws. (A real claw squeezing a rim or grip pulls the
+compliant arm and the object together; the simulated arm is stiff, so a gap to the fixed jaw is
+allowed.) Closing fully without that is a grasp on nothing. Opening the claw releases the
 object.
 """
 
@@ -18,7 +19,12 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as pb
 
-from telekit.geometry.transforms import invert_transform, matrix_to_quat_xyzw, pose_to_transform
+from telekit.geometry.transforms import (
+    invert_transform,
+    matrix_to_quat_xyzw,
+    pose_to_transform,
+    transform_points,
+)
 from telekit.sim.world import SceneBody
 
 __all__ = ["GraspConfig", "GraspEvent", "JawGrasp"]
@@ -32,7 +38,9 @@ class GraspConfig:
         closing_below_fraction: a commanded open fraction below this counts as "close".
         release_above_fraction: a commanded open fraction above this releases the object.
         contact_distance_m: how near the finger must be to the object's surface.
-        mouth_depth_m: the farthest the object may be above the fixed jaw's inner face.
+        mouth_depth_m: how far in front of the fixed jaw's inner face the object may lie.
+        opposing_finger_rad: a finger touch counts only once the finger has closed past this
+            angle (−1.57 is fully open): before, it does not face the jaw and pinches nothing.
         closed_finger_rad: finger angle beyond which the claw is fully closed (on nothing).
         hold_force_n: the most force the attachment transmits (Spot's claw: ~130 N).
     """
@@ -40,7 +48,8 @@ class GraspConfig:
     closing_below_fraction: float = 0.3
     release_above_fraction: float = 0.4
     contact_distance_m: float = 0.004
-    mouth_depth_m: float = 0.03
+    mouth_depth_m: float = 0.05
+    opposing_finger_rad: float = -1.3
     closed_finger_rad: float = -0.06
     hold_force_n: float = 130.0
 
@@ -66,8 +75,12 @@ class JawGrasp:
                  bodies: dict[int, SceneBody], jaw_plate: tuple[np.ndarray, np.ndarray],
                  config: GraspConfig | None = None) -> None:
         self.config = config or GraspConfig()
-        self._plate_half_m = np.asarray(jaw_plate[0], dtype=float) / 2
+        half = np.asarray(jaw_plate[0], dtype=float) / 2
         self._jaw_T_plate = np.asarray(jaw_plate[1], dtype=float)
+        # 5 × 3 ray origins just off the inner face (+z), spread over the plate's length × width
+        self._ray_starts_plate_m = np.array(
+            [[x, y, half[2] + 0.001] for x in np.linspace(-0.9, 0.9, 5) * half[0]
+             for y in np.linspace(-0.9, 0.9, 3) * half[1]])
         self._client = client
         self._robot = robot_id
         self._jaw = jaw_link
@@ -93,6 +106,8 @@ class JawGrasp:
         if commanded_fraction >= self.config.closing_below_fraction:
             self._closed_reported = False
             return None
+        if finger_rad < self.config.opposing_finger_rad:  # the finger does not face the jaw yet
+            return None
         for body, scene_body in self._bodies.items():
             held_link = self._between_jaws(body, scene_body.graspable_link)
             if held_link is not None:
@@ -112,17 +127,12 @@ class JawGrasp:
                                                     self._finger, physicsClientId=self._client)}
         if not finger:
             return None
-        reach = config.mouth_depth_m + config.contact_distance_m
-        plate_T_world = invert_transform(self._link_frame(self._robot, self._jaw)
-                                         @ self._jaw_T_plate)
-        half = self._plate_half_m
-        jaw = set()
-        for c in pb.getClosestPoints(self._robot, body, reach, self._jaw,
-                                     physicsClientId=self._client):
-            x, y, z = plate_T_world[:3, :3] @ np.asarray(c[6]) + plate_T_world[:3, 3]
-            if abs(x) <= half[0] and abs(y) <= half[1] and \
-                    half[2] - config.contact_distance_m <= z <= half[2] + reach:
-                jaw.add(c[4])
+        world_T_plate = self._link_frame(self._robot, self._jaw) @ self._jaw_T_plate
+        starts = transform_points(world_T_plate, self._ray_starts_plate_m)
+        ends = transform_points(world_T_plate, self._ray_starts_plate_m
+                                + [0.0, 0.0, config.mouth_depth_m])
+        hits = pb.rayTestBatch(starts.tolist(), ends.tolist(), physicsClientId=self._client)
+        jaw = {hit[1] for hit in hits if hit[0] == body}
         both = finger & jaw
         if graspable_link is not None:
             both &= {graspable_link}

@@ -146,3 +146,17 @@ def test_config_replace_is_frozen(small_config, free_grid):
     config = small_config()
     with pytest.raises(dataclasses.FrozenInstanceError):
         config.mppi.particles = 3  # type: ignore[misc]
+
+
+def test_world_activation_shrinks_only_near_the_grasp_frame(small_config, free_grid):
+    controller = _controller(small_config, free_grid)
+    world = controller.config.costs.world_collision
+    assert world.approach_activation_m < world.activation_m
+    tool_world = controller._world_T_body[:3, :3] @ _tool_body() + controller._world_T_body[:3, 3]
+    etas = []
+    for grasp in (None, tool_world + [world.approach_radius_m + 0.05, 0.0, 0.0],
+                  tool_world + [world.approach_radius_m - 0.05, 0.0, 0.0]):
+        controller.set_grasp_frame(grasp)
+        controller.step(_state(), 0.0)
+        etas.append(controller.rollout.goal.world_activation_m)
+    assert etas == [world.activation_m, world.activation_m, world.approach_activation_m]

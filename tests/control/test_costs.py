@@ -70,7 +70,7 @@ def test_world_collision_culling_is_exact(setup):
     links = kin.sphere_links_index
     eye, zero = torch.eye(3, dtype=torch.float64), torch.zeros(3, dtype=torch.float64)
     ours = cost.state_cost(kin.sphere_states(fk.body_R_link[links], fk.p_link_body_m[links]),
-                           eye, zero, field)
+                           eye, zero, field, 0.10)
     dense = smoothed_penetration(cost.distances(fk.p_spheres_body_m, eye, zero, field),
                                  0.10).sum(0)
     torch.testing.assert_close(ours, dense)
