@@ -38,6 +38,12 @@ class VirtualOperatorConfig:
             speed; corrected after the reaction delay.
         correction_gain: fraction of a seen error removed by one corrective movement.
         dead_zone_m: seen errors below this are accepted.
+        jaw_clearance_m: how far beside an upright grip the person aims so that the fixed jaw
+            passes it (the grip then sits in the middle of the open claw).
+        settled_speed_m_s: the person judges the remaining error only once the claw moves
+            slower than this (they wait for the robot to catch up with their hand).
+        set_down_clearance_m: how far above the place surface the person lowers the object's
+            base before opening the claw (they hold it at the height they grasped it).
         max_corrections: corrective movements before the person closes the claw anyway.
         gesture_hold_s: how long a command gesture is shown.
         grounding_wait_s: the longest the person holds still waiting for the grounding.
@@ -56,6 +62,9 @@ class VirtualOperatorConfig:
     overshoot_fraction: float = 0.08
     correction_gain: float = 0.7
     dead_zone_m: float = 0.012
+    settled_speed_m_s: float = 0.03
+    jaw_clearance_m: float = 0.025
+    set_down_clearance_m: float = 0.015
     max_corrections: int = 3
     gesture_hold_s: float = 0.6
     grounding_wait_s: float = 8.0
@@ -147,7 +156,14 @@ class VirtualOperator:
         self._tremor_hz = np.array([8.0, 9.5, 11.0])
         self._state = _State()
         self._hand: np.ndarray | None = None
+        self._last_tool: tuple[float, np.ndarray] | None = None
         self.grasp_roll_rad = np.pi / 2 if task == "pick" else 0.0
+        #: where the person aims the claw's tool point relative to the grasp point: for the
+        #: upright drill grip the claw is rolled +90° (fixed jaw on the robot's left, finger on
+        #: its right), and the person puts the grip into the open mouth, clear of the fixed
+        #: jaw, i.e. aims the tool point a little to the left of the grip
+        self.aim_offset_body_m = np.array([0.0, config.jaw_clearance_m, 0.0]) \
+            if task == "pick" else np.zeros(3)
 
     # --------------------------------------------------------------------------- helpers
     def _tremor(self, t: float) -> np.ndarray:
@@ -171,7 +187,7 @@ class VirtualOperator:
         return now - self._state.phase_start_s
 
     def _perceived_target(self, view: OperatorView) -> np.ndarray:
-        return view.target_body_m + self.perception_error_m
+        return view.target_body_m + self.perception_error_m + self.aim_offset_body_m
 
     def _approach_direction(self) -> np.ndarray:
         return np.array([1.0, 0.0, 0.0])  # both targets are approached moving forward
@@ -183,6 +199,11 @@ class VirtualOperator:
         if self._hand is None:
             self._hand = view.tool_body_m.copy()
             self._enter("mode", now)
+        tool_speed = 0.0
+        if self._last_tool is not None and now > self._last_tool[0]:
+            tool_speed = float(np.linalg.norm(view.tool_body_m - self._last_tool[1])
+                               / (now - self._last_tool[0]))
+        self._last_tool = (now, view.tool_body_m.copy())
         segment_done = st.segment is None or st.segment.done(now)
         if st.segment is not None:
             self._hand = st.segment.at(now)
@@ -213,6 +234,8 @@ class VirtualOperator:
             st.segment = None
             if self._elapsed(now) >= cfg.gesture_hold_s:
                 st.grasp_hand_m = self._hand.copy()
+                # how high above the object's base the person holds it (to set it down later)
+                st.extra["hold_height_m"] = self._hand[2] - view.target_centre_body_m[2]
                 self._enter("turn" if self.task == "valve" else "lift", now)
         elif phase == "open":
             gesture = "open_palm"
@@ -228,7 +251,8 @@ class VirtualOperator:
                 self._reach(now, target, cfg.approach_speed_m_s, overshoot=False)
                 self._enter("approach", now)
         elif phase == "approach":
-            if segment_done and self._elapsed(now) > cfg.reaction_delay_s:
+            if segment_done and self._elapsed(now) > cfg.reaction_delay_s and \
+                    tool_speed < cfg.settled_speed_m_s:
                 seen_error = target - view.tool_body_m
                 if np.linalg.norm(seen_error) > cfg.dead_zone_m and \
                         st.corrections < cfg.max_corrections:
@@ -242,6 +266,8 @@ class VirtualOperator:
             gesture = "closed_fist"
             if self._elapsed(now) >= cfg.gesture_hold_s + 0.4:
                 st.grasp_hand_m = self._hand.copy()
+                # how high above the object's base the person holds it (to set it down later)
+                st.extra["hold_height_m"] = self._hand[2] - view.target_centre_body_m[2]
                 self._enter("turn" if self.task == "valve" else "lift", now)
         elif phase == "turn":
             if "wheel_start_rad" not in st.extra:
@@ -273,7 +299,8 @@ class VirtualOperator:
                 self._enter("carry", now)
         elif phase == "carry":
             if segment_done:
-                self._reach(now, view.place_body_m + [0.0, 0.0, 0.12], cfg.approach_speed_m_s,
+                set_down = st.extra["hold_height_m"] + cfg.set_down_clearance_m
+                self._reach(now, view.place_body_m + [0.0, 0.0, set_down], cfg.approach_speed_m_s,
                             overshoot=False)
                 self._enter("lower", now)
         elif phase == "lower":

@@ -3,9 +3,13 @@ held between the closed jaws.
 
 PyBullet friction grasps of thin rims and compound tools slip unpredictably, so a grasp is
 modelled as a rigid constraint between the gripper and the object, created when (i) the claw is
-commanded closed, (ii) the moving finger touches the object and (iii) the fixed jaw touches it
-too (the object is between the jaws). Closing fully without that is a grasp on nothing. Opening
-the claw releases the object.
+commanded closed, (ii) the moving finger, closed far enough to face the jaw, touches the object
+and (iii) the object lies in the jaw's
+mouth: a grid of rays cast from the fixed jaw plate's inner face along its normal hits it within
+``mouth_depth_m``, i.e. it is between the jaws. (A real claw squeezing a rim or grip pulls the
+compliant arm and the object together; the simulated arm is stiff, so a gap to the fixed jaw is
+allowed.) Closing fully without that is a grasp on nothing. Opening the claw releases the
+object.
 """
 
 from __future__ import annotations
@@ -15,7 +19,12 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as pb
 
-from telekit.geometry.transforms import invert_transform, matrix_to_quat_xyzw, pose_to_transform
+from telekit.geometry.transforms import (
+    invert_transform,
+    matrix_to_quat_xyzw,
+    pose_to_transform,
+    transform_points,
+)
 from telekit.sim.world import SceneBody
 
 __all__ = ["GraspConfig", "GraspEvent", "JawGrasp"]
@@ -28,7 +37,10 @@ class GraspConfig:
     Attributes:
         closing_below_fraction: a commanded open fraction below this counts as "close".
         release_above_fraction: a commanded open fraction above this releases the object.
-        contact_distance_m: how near the finger and jaw must be to the object's surface.
+        contact_distance_m: how near the finger must be to the object's surface.
+        mouth_depth_m: how far in front of the fixed jaw's inner face the object may lie.
+        opposing_finger_rad: a finger touch counts only once the finger has closed past this
+            angle (−1.57 is fully open): before, it does not face the jaw and pinches nothing.
         closed_finger_rad: finger angle beyond which the claw is fully closed (on nothing).
         hold_force_n: the most force the attachment transmits (Spot's claw: ~130 N).
     """
@@ -36,6 +48,8 @@ class GraspConfig:
     closing_below_fraction: float = 0.3
     release_above_fraction: float = 0.4
     contact_distance_m: float = 0.004
+    mouth_depth_m: float = 0.05
+    opposing_finger_rad: float = -1.3
     closed_finger_rad: float = -0.06
     hold_force_n: float = 130.0
 
@@ -50,11 +64,23 @@ class GraspEvent:
 
 
 class JawGrasp:
-    """Tracks the claw and creates/removes the attachment constraint."""
+    """Tracks the claw and creates/removes the attachment constraint.
+
+    Args:
+        jaw_plate: (size (3,), jaw_link_T_plate 4×4) of the fixed jaw's plate, whose +z face is
+            the inner face (the finger closes onto it).
+    """
 
     def __init__(self, client: int, robot_id: int, jaw_link: int, finger_link: int,
-                 bodies: dict[int, SceneBody], config: GraspConfig | None = None) -> None:
+                 bodies: dict[int, SceneBody], jaw_plate: tuple[np.ndarray, np.ndarray],
+                 config: GraspConfig | None = None) -> None:
         self.config = config or GraspConfig()
+        half = np.asarray(jaw_plate[0], dtype=float) / 2
+        self._jaw_T_plate = np.asarray(jaw_plate[1], dtype=float)
+        # 5 × 3 ray origins just off the inner face (+z), spread over the plate's length × width
+        self._ray_starts_plate_m = np.array(
+            [[x, y, half[2] + 0.001] for x in np.linspace(-0.9, 0.9, 5) * half[0]
+             for y in np.linspace(-0.9, 0.9, 3) * half[1]])
         self._client = client
         self._robot = robot_id
         self._jaw = jaw_link
@@ -80,6 +106,8 @@ class JawGrasp:
         if commanded_fraction >= self.config.closing_below_fraction:
             self._closed_reported = False
             return None
+        if finger_rad < self.config.opposing_finger_rad:  # the finger does not face the jaw yet
+            return None
         for body, scene_body in self._bodies.items():
             held_link = self._between_jaws(body, scene_body.graspable_link)
             if held_link is not None:
@@ -93,18 +121,28 @@ class JawGrasp:
         return None
 
     def _between_jaws(self, body: int, graspable_link: int | None) -> int | None:
-        """The object's (graspable) link touched by both the finger and the fixed jaw."""
-        near = self.config.contact_distance_m
-        finger = {c[4] for c in pb.getClosestPoints(self._robot, body, near, self._finger,
-                                                    physicsClientId=self._client)}
+        """The object's (graspable) link touched by the finger and lying in the jaw's mouth."""
+        config = self.config
+        finger = {c[4] for c in pb.getClosestPoints(self._robot, body, config.contact_distance_m,
+                                                    self._finger, physicsClientId=self._client)}
         if not finger:
             return None
-        jaw = {c[4] for c in pb.getClosestPoints(self._robot, body, near, self._jaw,
-                                                 physicsClientId=self._client)}
+        world_T_plate = self._link_frame(self._robot, self._jaw) @ self._jaw_T_plate
+        starts = transform_points(world_T_plate, self._ray_starts_plate_m)
+        ends = transform_points(world_T_plate, self._ray_starts_plate_m
+                                + [0.0, 0.0, config.mouth_depth_m])
+        hits = pb.rayTestBatch(starts.tolist(), ends.tolist(), physicsClientId=self._client)
+        jaw = {hit[1] for hit in hits if hit[0] == body}
         both = finger & jaw
         if graspable_link is not None:
             both &= {graspable_link}
         return min(both) if both else None
+
+    def _link_frame(self, body: int, link: int) -> np.ndarray:
+        """World pose of a robot link's URDF frame (not its centre of mass)."""
+        state = pb.getLinkState(body, link, computeForwardKinematics=True,
+                                physicsClientId=self._client)
+        return pose_to_transform(state[4], state[5])
 
     def _link_pose(self, body: int, link: int) -> np.ndarray:
         if link == -1:
