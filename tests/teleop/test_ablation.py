@@ -7,7 +7,13 @@ from click.testing import CliRunner
 from telekit.cli.main import cli
 
 from telekit.errors import UserError
-from telekit.eval.ablation import AblationPlan, aggregate, plan_trials, wilson_interval
+from telekit.eval.ablation import (
+    AblationPlan,
+    aggregate,
+    plan_trials,
+    run_ablation,
+    wilson_interval,
+)
 
 
 def test_wilson_interval_known_values():
@@ -51,3 +57,19 @@ def test_reduced_ablation_runs_in_worker_processes(tmp_path):
                                                                  "timeout"}
     assert summary["seed"] == 0
     assert (tmp_path / "ablation.png").is_file() and (tmp_path / "trials.json").is_file()
+
+
+@pytest.mark.sim
+def test_ablation_on_a_local_ray_instance_matches_the_local_run():
+    ray = pytest.importorskip("ray")  # the dev install has it (`telekit[cluster]` for users)
+    plan = AblationPlan(trials=1, tasks=("valve",), conditions=("full",), duration_s=2.0,
+                        map_source="truth")
+    ray.init(num_cpus=1, include_dashboard=False, log_to_driver=False)
+    try:
+        on_ray = run_ablation(plan, ray_address="auto")
+    finally:
+        ray.shutdown()
+    local = run_ablation(plan, workers=1)
+    keys = ("task", "condition", "seed", "outcome", "sim_time_s", "grasp_error_m",
+            "min_clearance_m")
+    assert [{k: r[k] for k in keys} for r in on_ray] == [{k: r[k] for k in keys} for r in local]
