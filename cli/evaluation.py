@@ -42,7 +42,8 @@ def _csv(value: str, flag: str) -> tuple[str, ...]:
 @click.option("--workers", type=click.IntRange(min=1), default=2, show_default=True,
               help="Parallel worker processes (one trial each, one torch thread).")
 @click.option("--ray", "ray_address", default=None,
-              help="Run the trials on a Ray cluster at this address ('auto' for a local one).")
+              help="Run the trials on a Ray cluster at this address ('local' starts one on "
+                   "this machine, 'auto' joins a running one).")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Folder for ablation.json, trials.json and ablation.png.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")

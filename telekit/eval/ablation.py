@@ -93,7 +93,11 @@ def _run_on_ray(specs: list[TrialSpec], address: str, progress) -> list[dict]:
         import ray
     except ImportError:
         raise UserError('--ray needs the cluster extra: pip install "telekit[cluster]"') from None
-    ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
+    try:
+        ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
+    except ConnectionError as error:
+        raise UserError(f"--ray {address}: no Ray cluster to join ({error}); "
+                        "use --ray local to start one on this machine") from None
     remote = ray.remote(num_cpus=1)(run_trial_summary)
     refs = [remote.remote(spec) for spec in specs]
     results = []

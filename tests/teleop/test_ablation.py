@@ -73,3 +73,11 @@ def test_ablation_on_a_local_ray_instance_matches_the_local_run():
     keys = ("task", "condition", "seed", "outcome", "sim_time_s", "grasp_error_m",
             "min_clearance_m")
     assert [{k: r[k] for k in keys} for r in on_ray] == [{k: r[k] for k in keys} for r in local]
+
+
+def test_ray_without_a_cluster_is_a_clear_error():
+    pytest.importorskip("ray")
+    result = CliRunner().invoke(cli, ["eval", "ablation", "--trials", "1", "--tasks", "valve",
+                                      "--ray", "auto"])
+    assert result.exit_code == 1
+    assert "--ray auto: no Ray cluster to join" in result.output
