@@ -42,7 +42,8 @@ objects:
       - {kind: cylinder, size: [0.032, 0.19], position_m: [0.0, 0, 0.215], rpy_rad: [0, 1.5708, 0], rgba: [0.95, 0.75, 0.1, 1]}
       - {kind: cylinder, size: [0.018, 0.05], position_m: [0.12, 0, 0.215], rpy_rad: [0, 1.5708, 0], rgba: [0.2, 0.2, 0.2, 1]}
       - {kind: box, size: [0.045, 0.035, 0.16], position_m: [-0.03, 0, 0.13], rgba: [0.15, 0.15, 0.15, 1]}
-      - {kind: box, size: [0.09, 0.065, 0.06], position_m: [-0.02, 0, 0.03], rgba: [0.12, 0.12, 0.12, 1]}
+      # an 18 V battery pack: the heaviest part, under the grip and chuck (the drill stands on it)
+      - {kind: box, size: [0.12, 0.075, 0.06], position_m: [0.0, 0, 0.03], rgba: [0.12, 0.12, 0.12, 1], mass_kg: 0.6}
     # the middle of the grip, in the object frame
     affordances: {points_m: [[-0.03, 0.0, 0.12]]}
   - name: cone_back

@@ -134,6 +134,14 @@ class _VirtualOperatorSource:
     def _to_body(self, points_world: np.ndarray) -> np.ndarray:
         return transform_points(invert_transform(self.robot.world_T_body()), points_world)
 
+    def _held_lean_rad(self) -> float:
+        """Lean of the held target's up axis about the body's x axis (0 when not held)."""
+        if self.robot.held_object != self.task.target:
+            return 0.0
+        world_r_object = self.robot.object_pose_world(self.task.target)[:3, :3]
+        up_body = self.robot.world_T_body()[:3, :3].T @ world_r_object[:, 2]
+        return float(np.arctan2(up_body[1], up_body[2]))
+
     def __call__(self, now_s: float) -> OperatorFrame:
         catalog = self.robot.catalog
         view = OperatorView(
@@ -145,7 +153,8 @@ class _VirtualOperatorSource:
             assistance_ready=self.grounding is None or self.grounding.state.value in
             ("tracking", "lost", "failed"),
             target_angle_rad=self.robot.joint_angle_rad(self.task.target)
-            if self.task.name == "valve" else 0.0)
+            if self.task.name == "valve" else 0.0,
+            held_lean_rad=self._held_lean_rad())
         pose = self.person.update(view)
         self.last_pose = pose
         wrist = (pose.hand_body_m - self.geometry.shoulder_body_m) / self._scale

@@ -44,6 +44,8 @@ class VirtualOperatorConfig:
             slower than this (they wait for the robot to catch up with their hand).
         set_down_clearance_m: how far above the place surface the person lowers the object's
             base before opening the claw (they hold it at the height they grasped it).
+        level_gain_1_s: while carrying an object the person turns their hand against the lean
+            they see, at this rate per radian of lean (they keep the drill upright).
         max_corrections: corrective movements before the person closes the claw anyway.
         gesture_hold_s: how long a command gesture is shown.
         grounding_wait_s: the longest the person holds still waiting for the grounding.
@@ -65,6 +67,7 @@ class VirtualOperatorConfig:
     settled_speed_m_s: float = 0.03
     jaw_clearance_m: float = 0.025
     set_down_clearance_m: float = 0.015
+    level_gain_1_s: float = 2.0
     max_corrections: int = 3
     gesture_hold_s: float = 0.6
     grounding_wait_s: float = 8.0
@@ -89,6 +92,8 @@ class OperatorView:
         assistance_ready: the interface shows that the target is grounded and tracked (or
             that grounding failed); the person holds the view still until then.
         target_angle_rad: how far the valve wheel has turned (the person sees it).
+        held_lean_rad: how far the held object leans from upright about the robot's x axis
+            (the claw's approach axis), as the person sees it; 0 when nothing is held.
     """
 
     now_s: float
@@ -99,6 +104,7 @@ class OperatorView:
     place_body_m: np.ndarray | None = None
     assistance_ready: bool = True
     target_angle_rad: float = 0.0
+    held_lean_rad: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -204,6 +210,9 @@ class VirtualOperator:
             tool_speed = float(np.linalg.norm(view.tool_body_m - self._last_tool[1])
                                / (now - self._last_tool[0]))
         self._last_tool = (now, view.tool_body_m.copy())
+        if st.phase in ("lift", "carry", "lower"):  # keep the carried object upright
+            st.roll_rad += cfg.level_gain_1_s * view.held_lean_rad * (now - st.extra["seen_s"])
+        st.extra["seen_s"] = now
         segment_done = st.segment is None or st.segment.done(now)
         if st.segment is not None:
             self._hand = st.segment.at(now)

@@ -49,7 +49,7 @@ class GraspConfig:
     release_above_fraction: float = 0.4
     contact_distance_m: float = 0.004
     mouth_depth_m: float = 0.05
-    opposing_finger_rad: float = -1.3
+    opposing_finger_rad: float = -1.2
     closed_finger_rad: float = -0.06
     hold_force_n: float = 130.0
 

@@ -32,6 +32,7 @@ class ShapeSpec:
     rpy_rad: tuple[float, float, float] = (0.0, 0.0, 0.0)
     rgba: tuple[float, float, float, float] = (0.7, 0.7, 0.7, 1.0)
     collision: bool = True
+    mass_kg: float | None = None  #: this shape's share of the object's mass (else by volume)
 
 
 @dataclass(frozen=True)
@@ -125,7 +126,8 @@ def _check_keys(data: dict, allowed: set[str], where: str) -> None:
 
 
 def _shape(data: dict, where: str) -> ShapeSpec:
-    _check_keys(data, {"kind", "size", "position_m", "rpy_rad", "rgba", "collision"}, where)
+    _check_keys(data, {"kind", "size", "position_m", "rpy_rad", "rgba", "collision", "mass_kg"},
+                where)
     kind = data.get("kind")
     if kind not in SHAPE_SIZES:
         raise UserError(f"{where}.kind: {kind!r} is not one of {sorted(SHAPE_SIZES)}")
@@ -134,7 +136,8 @@ def _shape(data: dict, where: str) -> ShapeSpec:
                                         f"{where}.position_m"),
                      rpy_rad=_vector(data.get("rpy_rad", (0, 0, 0)), 3, f"{where}.rpy_rad"),
                      rgba=_vector(data.get("rgba", (0.7, 0.7, 0.7, 1)), 4, f"{where}.rgba"),
-                     collision=bool(data.get("collision", True)))
+                     collision=bool(data.get("collision", True)),
+                     mass_kg=None if data.get("mass_kg") is None else float(data["mass_kg"]))
 
 
 def _object(data: dict, where: str, folder: Path) -> ObjectSpec:
@@ -149,6 +152,10 @@ def _object(data: dict, where: str, folder: Path) -> ObjectSpec:
     if ("shapes" in data) == ("urdf" in data):
         raise UserError(f"{where}: give exactly one of 'shapes' and 'urdf'")
     shapes = tuple(_shape(s, f"{where}.shapes[{i}]") for i, s in enumerate(data.get("shapes", [])))
+    given = sum(s.mass_kg for s in shapes if s.mass_kg is not None)
+    if given > float(data.get("mass_kg", 0.0)) + 1e-9:
+        raise UserError(f"{where}.shapes: the shapes' mass_kg add up to {given:g} kg, more than "
+                        f"the object's mass_kg {float(data.get('mass_kg', 0.0)):g}")
     urdf = None
     if "urdf" in data:
         urdf = folder / data["urdf"]

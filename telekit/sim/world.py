@@ -117,12 +117,15 @@ def _shape_volume_m3(shape: ShapeSpec) -> float:
 def _build_primitive_object(client: int, spec: ObjectSpec, world_T_object: np.ndarray) -> int:
     """One rigid body per object: the first shape is the base, the others fixed links.
 
-    The mass is split over the shapes by volume, each shape's share at its centre, so that a
-    compound object (the drill) has a realistic centre of mass.
+    Shapes with their own ``mass_kg`` keep it; the rest of the mass is split over the other
+    shapes by volume, each shape's share at its centre, so that a compound object (the drill,
+    with its heavy battery) has a realistic centre of mass.
     """
     pairs = [_visual_and_collision(client, s) for s in spec.shapes]
-    volumes = np.array([_shape_volume_m3(s) if s.collision else 0.0 for s in spec.shapes])
-    masses = spec.mass_kg * volumes / max(volumes.sum(), 1e-12)
+    volumes = np.array([_shape_volume_m3(s) if s.collision and s.mass_kg is None else 0.0
+                        for s in spec.shapes])
+    given = np.array([s.mass_kg or 0.0 for s in spec.shapes])
+    masses = given + (spec.mass_kg - given.sum()) * volumes / max(volumes.sum(), 1e-12)
     centres = [list(s.position_m) for s in spec.shapes]
     (base_visual, base_collision), rest = pairs[0], pairs[1:]
     n = len(rest)
