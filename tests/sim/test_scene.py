@@ -52,3 +52,27 @@ def test_bad_scene_files_name_the_field(tmp_path, edit, message):
 def test_unknown_scene_lists_valid_names():
     with pytest.raises(UserError, match="valid: .*pick.*valve"):
         load_scene("refinery")
+
+
+def test_shape_masses_are_kept_and_the_rest_is_split_by_volume():
+    import pybullet as pb
+
+    from telekit.sim.sim_robot import SimRobot
+
+    spec = load_scene("pick").object("drill")
+    battery = [i for i, s in enumerate(spec.shapes) if s.mass_kg is not None]
+    assert battery and spec.shapes[battery[0]].mass_kg == 0.6
+    with SimRobot("pick") as robot:
+        body = robot.scene_body("drill").body_id
+        masses = [pb.getDynamicsInfo(body, link, physicsClientId=robot.client)[0]
+                  for link in range(-1, len(spec.shapes) - 1)]
+    assert sum(masses) == pytest.approx(spec.mass_kg)
+    assert masses[battery[0]] == pytest.approx(0.6)
+
+
+def test_shape_masses_above_the_object_mass_are_refused(tmp_path):
+    source = load_scene("pick").source
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(source.read_text().replace("mass_kg: 0.6}", "mass_kg: 2.6}"))
+    with pytest.raises(UserError, match=r"drill\)\.shapes: the shapes' mass_kg add up to 2.6 kg"):
+        load_scene(str(bad))
