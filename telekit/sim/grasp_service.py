@@ -30,7 +30,8 @@ class GraspServiceConfig:
         outlier_probability: chance that the depth is off by ``outlier_error_m`` (either sign).
         outlier_error_m: size of such an outlier.
         pregrasp_m: stand-off of the pre-grasp pose along the approach direction.
-        push_in_m: how far past the measured point the tool goes before closing.
+        push_in_m: how far past the measured point the tool goes before closing (the object
+            ends up inside the jaws, not at their tips).
         approach_s: time for each of the two straight segments.
         close_s: time given to the claw to close.
     """
@@ -39,7 +40,7 @@ class GraspServiceConfig:
     outlier_probability: float = 0.3
     outlier_error_m: float = 0.05
     pregrasp_m: float = 0.10
-    push_in_m: float = 0.01
+    push_in_m: float = 0.04
     approach_s: float = 1.5
     close_s: float = 0.8
 
