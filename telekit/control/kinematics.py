@@ -190,11 +190,10 @@ class TorchKinematics:
     def _rotate_columns(parent_r: torch.Tensor, k: int, sign: int,
                         angle: torch.Tensor | float, out: torch.Tensor) -> None:
         """out = parent_r·Rot(sign·e_k, angle): column k kept, columns (a, b) turned."""
-        out[:, k] = parent_r[:, k]
         if sign == 0:  # a fixed joint without rotation
-            out[:, (k + 1) % 3] = parent_r[:, (k + 1) % 3]
-            out[:, (k + 2) % 3] = parent_r[:, (k + 2) % 3]
+            out.copy_(parent_r)
             return
+        out[:, k] = parent_r[:, k]
         if isinstance(angle, torch.Tensor):
             cos, sin = torch.cos(angle), sign * torch.sin(angle)
         else:

@@ -127,7 +127,8 @@ class JawGrasp:
                                                     self._finger, physicsClientId=self._client)}
         if not finger:
             return None
-        world_T_plate = self._link_frame(self._robot, self._jaw) @ self._jaw_T_plate
+        world_T_plate = self._link_pose(self._robot, self._jaw, urdf_frame=True) @ \
+            self._jaw_T_plate
         starts = transform_points(world_T_plate, self._ray_starts_plate_m)
         ends = transform_points(world_T_plate, self._ray_starts_plate_m
                                 + [0.0, 0.0, config.mouth_depth_m])
@@ -138,20 +139,16 @@ class JawGrasp:
             both &= {graspable_link}
         return min(both) if both else None
 
-    def _link_frame(self, body: int, link: int) -> np.ndarray:
-        """World pose of a robot link's URDF frame (not its centre of mass)."""
-        state = pb.getLinkState(body, link, computeForwardKinematics=True,
-                                physicsClientId=self._client)
-        return pose_to_transform(state[4], state[5])
-
-    def _link_pose(self, body: int, link: int) -> np.ndarray:
+    def _link_pose(self, body: int, link: int, urdf_frame: bool = False) -> np.ndarray:
+        """World pose of a link: its centre-of-mass frame, or with ``urdf_frame`` its URDF
+        frame (the base, link −1, has only the former)."""
         if link == -1:
             position, orientation = pb.getBasePositionAndOrientation(
                 body, physicsClientId=self._client)
         else:
             state = pb.getLinkState(body, link, computeForwardKinematics=True,
                                     physicsClientId=self._client)
-            position, orientation = state[0], state[1]  # inertial (centre of mass) frame
+            position, orientation = (state[4], state[5]) if urdf_frame else (state[0], state[1])
         return pose_to_transform(position, orientation)
 
     def _attach(self, body: int, link: int) -> None:
