@@ -195,6 +195,13 @@ class VirtualOperator:
     def _perceived_target(self, view: OperatorView) -> np.ndarray:
         return view.target_body_m + self.perception_error_m + self.aim_offset_body_m
 
+    def _holding(self, view: OperatorView, now: float) -> None:
+        """The claw holds the target: remember where, then turn the valve or lift the drill."""
+        self._state.grasp_hand_m = self._hand.copy()
+        # how high above the object's base the person holds it (to set it down later)
+        self._state.extra["hold_height_m"] = self._hand[2] - view.target_centre_body_m[2]
+        self._enter("turn" if self.task == "valve" else "lift", now)
+
     def _approach_direction(self) -> np.ndarray:
         return np.array([1.0, 0.0, 0.0])  # both targets are approached moving forward
 
@@ -242,10 +249,7 @@ class VirtualOperator:
             self._hand = self._hand + 0.2 * (view.tool_body_m - self._hand)
             st.segment = None
             if self._elapsed(now) >= cfg.gesture_hold_s:
-                st.grasp_hand_m = self._hand.copy()
-                # how high above the object's base the person holds it (to set it down later)
-                st.extra["hold_height_m"] = self._hand[2] - view.target_centre_body_m[2]
-                self._enter("turn" if self.task == "valve" else "lift", now)
+                self._holding(view, now)
         elif phase == "open":
             gesture = "open_palm"
             if self._elapsed(now) >= cfg.gesture_hold_s:
@@ -274,10 +278,7 @@ class VirtualOperator:
         elif phase == "close":
             gesture = "closed_fist"
             if self._elapsed(now) >= cfg.gesture_hold_s + 0.4:
-                st.grasp_hand_m = self._hand.copy()
-                # how high above the object's base the person holds it (to set it down later)
-                st.extra["hold_height_m"] = self._hand[2] - view.target_centre_body_m[2]
-                self._enter("turn" if self.task == "valve" else "lift", now)
+                self._holding(view, now)
         elif phase == "turn":
             if "wheel_start_rad" not in st.extra:
                 st.extra["wheel_start_rad"] = view.target_angle_rad
