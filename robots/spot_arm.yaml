@@ -3,10 +3,12 @@ urdf: spot_arm.urdf
 spheres: spot_arm_spheres.yaml
 tool_link: tool                 # palm/tool point, 0.1955 m along x from arm_link_wr1
 # Pinhole cameras (pixels). The hand camera matches one Spot's gripper camera (640x480, f ~ 552 px,
-# ~60 deg horizontal FOV); the body cameras stand in for the front stereo pairs (rectified, wide).
+# ~60 deg horizontal FOV); the body cameras stand in for the front stereo pairs' depth (rectified,
+# wide, 88 deg; 240x180 is ~1 px per cm at 1 m, finer than the 5 cm map needs, and renders in a quarter
+# of the time of 480x360; Spot's own body depth images are 424x240).
 cameras:
   hand:       {link: hand_optical,       width: 640, height: 480, fx: 552.0, fy: 552.0, cx: 319.5, cy: 239.5, near_m: 0.03, far_m: 5.0}
-  frontleft:  {link: frontleft_optical,  width: 480, height: 360, fx: 250.0, fy: 250.0, cx: 239.5, cy: 179.5, near_m: 0.10, far_m: 5.0}
-  frontright: {link: frontright_optical, width: 480, height: 360, fx: 250.0, fy: 250.0, cx: 239.5, cy: 179.5, near_m: 0.10, far_m: 5.0}
+  frontleft:  {link: frontleft_optical,  width: 240, height: 180, fx: 125.0, fy: 125.0, cx: 119.5, cy: 89.5, near_m: 0.10, far_m: 5.0}
+  frontright: {link: frontright_optical, width: 240, height: 180, fx: 125.0, fy: 125.0, cx: 119.5, cy: 89.5, near_m: 0.10, far_m: 5.0}
 # Depth returns beyond this range are reported as 0 (no return), like a stereo camera.
 depth_max_range_m: 4.0

@@ -195,13 +195,15 @@ class _Canvas:
         hi_u, hi_v = min(hi_u, width - 1), min(hi_v, height - 1)
         if lo_u > hi_u or lo_v > hi_v:
             return
-        vv, uu = np.mgrid[lo_v:hi_v + 1, lo_u:hi_u + 1].astype(float)
-        du, dv = u1 - u0, v1 - v0
+        uu = np.arange(lo_u, hi_u + 1, dtype=np.float32)[None, :] - np.float32(u0)
+        vv = np.arange(lo_v, hi_v + 1, dtype=np.float32)[:, None] - np.float32(v0)
+        du, dv = np.float32(u1 - u0), np.float32(v1 - v0)
         length_sq = du * du + dv * dv
-        t = np.zeros_like(uu) if length_sq < 1e-12 else \
-            np.clip(((uu - u0) * du + (vv - v0) * dv) / length_sq, 0.0, 1.0)
-        inside = np.hypot(uu - (u0 + t * du), vv - (v0 + t * dv)) <= r
-        z = z0 + t * (z1 - z0)
+        t = np.zeros((1, 1), np.float32) if length_sq < 1e-12 else \
+            np.clip((uu * du + vv * dv) / length_sq, 0.0, 1.0)
+        inside = np.square(uu - t * du) + np.square(vv - t * dv) <= np.float32(r * r)
+        z = np.float32(z0) + t * np.float32(z1 - z0)
+        z = np.broadcast_to(z, inside.shape)
         window = self.depth[lo_v:hi_v + 1, lo_u:hi_u + 1]
         wins = inside if overwrite else inside & (z < window)
         window[wins] = z[wins]
@@ -241,6 +243,11 @@ class SyntheticOperator:
         self.pixel_noise_px = pixel_noise_px
         self.background_depth_m = background_depth_m
         self._rng = np.random.default_rng(seed)
+        pixels = self.camera.intrinsics.width * self.camera.intrinsics.height
+        # depth noise: each frame reads a window of this seeded bank at a random offset
+        # (one draw per frame instead of one per pixel; cheap enough for a 30 Hz trial)
+        self._depth_noise_bank = np.float32(depth_noise_std_m) * self._rng.standard_normal(
+            2 * pixels, dtype=np.float32) if depth_noise_std_m > 0 else None
         self._pose = _Pose()
         self._truth: SyntheticTruth | None = None
 
@@ -349,10 +356,10 @@ class SyntheticOperator:
         hand_in_image = self._in_image(hand_uv, hand_cam)
         person_visible = int(in_image.sum()) >= 8
         canvas = self._draw(pose_cam, pose_uv, hand_cam, hand_uv)
-        depth = canvas.depth
-        if self.depth_noise_std_m > 0:
-            depth = depth + self._rng.normal(0.0, self.depth_noise_std_m, depth.shape)
-        depth = depth.astype(np.float32)
+        depth = canvas.depth  # float32, painted for this frame only
+        if self._depth_noise_bank is not None:
+            start = int(self._rng.integers(depth.size))
+            depth += self._depth_noise_bank[start:start + depth.size].reshape(depth.shape)
         hand_visible = person_visible and self._pose.hand_visible and hand_in_image.sum() >= 15
         landmarks = Landmarks2D(
             pose_uv_px=pose_uv if person_visible else None,
@@ -381,7 +388,8 @@ class SyntheticOperator:
 
     def _draw(self, pose_cam, pose_uv, hand_cam, hand_uv) -> _Canvas:
         intr = self.camera.intrinsics
-        canvas = _Canvas(depth=np.full((intr.height, intr.width), self.background_depth_m),
+        canvas = _Canvas(depth=np.full((intr.height, intr.width), self.background_depth_m,
+                                       np.float32),
                          rgb=np.empty((intr.height, intr.width, 3), np.uint8))
         canvas.rgb[:] = _BACKGROUND
 

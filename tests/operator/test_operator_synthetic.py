@@ -210,6 +210,17 @@ def test_noise_is_seeded():
     np.testing.assert_array_equal(a.landmarks.pose_uv_px, b.landmarks.pose_uv_px)
 
 
+def test_depth_noise_has_the_requested_spread_and_changes_per_frame():
+    clean = SyntheticOperator(seed=3)
+    noisy = SyntheticOperator(depth_noise_std_m=0.01, seed=3)
+    reference = clean.render(0.0).depth_m
+    errors = [noisy.render(i / 30).depth_m - reference for i in range(3)]
+    for error in errors:
+        assert np.std(error) == pytest.approx(0.01, rel=0.05)
+        assert abs(np.mean(error)) < 1e-3
+    assert not np.array_equal(errors[0], errors[1])
+
+
 def test_operator_walking_and_turning_keeps_the_command():
     """No calibration: the frame follows the body, so walking and turning with a fixed arm pose
     leaves p_target unchanged."""
