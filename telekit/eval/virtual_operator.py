@@ -47,6 +47,10 @@ class VirtualOperatorConfig:
         level_gain_1_s: while carrying an object the person turns their hand against the lean
             they see, at this rate per radian of lean (they keep the drill upright).
         max_corrections: corrective movements before the person closes the claw anyway.
+        disturbed_m: once the target is seen to move by more than this during the final
+            approach (the claw is pushing it), the person reacts after the reaction delay:
+            the first time they back off to the stand-off and approach the target where it
+            now is; after that they close the claw instead of pushing on.
         gesture_hold_s: how long a command gesture is shown.
         grounding_wait_s: the longest the person holds still waiting for the grounding.
         pregrasp_m: stand-off before the final approach.
@@ -69,6 +73,7 @@ class VirtualOperatorConfig:
     set_down_clearance_m: float = 0.015
     level_gain_1_s: float = 2.0
     max_corrections: int = 3
+    disturbed_m: float = 0.01
     gesture_hold_s: float = 0.6
     grounding_wait_s: float = 8.0
     pregrasp_m: float = 0.12
@@ -260,11 +265,23 @@ class VirtualOperator:
                 self._reach(now, pregrasp, cfg.approach_speed_m_s, overshoot=False)
                 self._enter("settle", now)
         elif phase == "settle":
+            st.extra["target_seen_m"] = view.target_body_m.copy()
+            st.extra.pop("disturbed_s", None)
             if segment_done:
                 self._reach(now, target, cfg.approach_speed_m_s, overshoot=False)
                 self._enter("approach", now)
         elif phase == "approach":
-            if segment_done and self._elapsed(now) > cfg.reaction_delay_s and \
+            moved = np.linalg.norm(view.target_body_m - st.extra["target_seen_m"])
+            if moved > cfg.disturbed_m:
+                st.extra.setdefault("disturbed_s", now)
+            if now - st.extra.get("disturbed_s", np.inf) >= cfg.reaction_delay_s:
+                if st.extra.get("backed_off"):  # pushing it again: grab it now
+                    self._enter("close", now)
+                else:  # the claw is pushing the target: back off, approach where it now is
+                    st.extra["backed_off"] = True
+                    self._reach(now, pregrasp, cfg.approach_speed_m_s, overshoot=False)
+                    self._enter("settle", now)
+            elif segment_done and self._elapsed(now) > cfg.reaction_delay_s and \
                     tool_speed < cfg.settled_speed_m_s:
                 seen_error = target - view.tool_body_m
                 if np.linalg.norm(seen_error) > cfg.dead_zone_m and \
@@ -318,11 +335,15 @@ class VirtualOperator:
                 self._enter("release", now)
         elif phase == "release":
             gesture = "open_palm"
-            if self._elapsed(now) >= cfg.gesture_hold_s:
-                self._reach(now, self._hand + [-0.10, 0.0, 0.10], cfg.approach_speed_m_s, False)
+            if self._elapsed(now) >= cfg.gesture_hold_s:  # back out of the claw's mouth first
+                self._reach(now, self._hand - self._approach_direction() * cfg.pregrasp_m,
+                            cfg.approach_speed_m_s, False)
                 self._enter("retreat", now)
         elif phase == "retreat":
             gesture = "none"
+            if segment_done and "raised" not in st.extra:  # then up, clear of the object
+                st.extra["raised"] = True
+                self._reach(now, self._hand + [0.0, 0.0, 0.10], cfg.approach_speed_m_s, False)
         # the claw is rolled for the grasp only once the reach toward the target has begun
         preparing = st.phase in ("mode", "execute", "wait_autonomous", "open")
         roll = (0.0 if preparing else self.grasp_roll_rad) + st.roll_rad
