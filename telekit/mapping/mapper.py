@@ -29,7 +29,7 @@ from telekit.mapping.esdf import AlignedBox, occupancy_from_tsdf, signed_distanc
 from telekit.mapping.tsdf import PIXELS_FREE_ONLY, TsdfLayer, VoxelGridSpec
 from telekit.robot.interface import CameraFrame
 
-__all__ = ["Mapper", "MapPublisher", "target_box_from_mask", "torch_device"]
+__all__ = ["Mapper", "MapPublisher", "pixels_in_box", "target_box_from_mask", "torch_device"]
 
 
 def torch_device(name: str) -> torch.device:
@@ -65,6 +65,19 @@ def target_box_from_mask(depth_m: np.ndarray, mask: np.ndarray, intrinsics: Pinh
     points = transform_points(world_T_camera, np.concatenate([front, back]))
     lo, hi = np.percentile(points, config.target_percentiles, axis=0)
     return AlignedBox(lo - config.target_margin_m, hi + config.target_margin_m)
+
+
+def pixels_in_box(depth_m: np.ndarray, intrinsics: PinholeIntrinsics, world_T_camera: np.ndarray,
+                  box: AlignedBox) -> np.ndarray:
+    """(H, W) bool: pixels whose back-projected depth point lies inside the world ``box``."""
+    depth = np.asarray(depth_m, dtype=float)
+    inside = np.zeros(depth.shape, dtype=bool)
+    v, u = np.nonzero(depth > 0)
+    if len(u):
+        points = transform_points(world_T_camera, deproject_pixels(
+            intrinsics, np.stack([u, v], axis=-1), depth[v, u]))
+        inside[v, u] = box.contains(points)
+    return inside
 
 
 class Mapper:
@@ -110,7 +123,10 @@ class Mapper:
             frames: camera frames with depth, intrinsics and ``world_T_camera``.
             masks: per-frame (H, W) bool target masks, aligned with ``frames`` or keyed by camera
                 name; None (or a None entry) when a camera sees no target. When any mask yields a
-                target box, it replaces the previous one (union over this call's cameras).
+                target box, it replaces the previous one (union over this call's cameras), and
+                in the frames without a mask the pixels inside that box only carve free space
+                (a camera whose tracker has not found the target, e.g. a carried object
+                entering its view, must not fuse it into the static layer).
             exclude: per-frame (H, W) bool masks of pixels that belong in no layer, typically the
                 robot itself (:func:`telekit.mapping.self_filter.self_filter_mask`); they only
                 carve free space in front of them. Frames with a segmentation image also
@@ -118,20 +134,26 @@ class Mapper:
         """
         masks = self._per_frame(frames, masks, "masks")
         exclude = self._per_frame(frames, exclude, "exclude masks")
+        excluded = [self._with_robot_pixels(frame, e) for frame, e in zip(frames, exclude,
+                                                                           strict=True)]
+        box = None
+        for frame, mask, skip in zip(frames, masks, excluded, strict=True):
+            if mask is not None:
+                target = np.asarray(mask, bool) if skip is None else \
+                    np.asarray(mask, bool) & ~np.asarray(skip, bool)
+                frame_box = target_box_from_mask(frame.depth_m, target, frame.intrinsics,
+                                                 frame.world_T_camera, self.config)
+                if frame_box is not None:
+                    box = frame_box if box is None else box.union(frame_box)
         with self._lock:
             self.dynamic.decay(self.config.dynamic_weight_decay)
-            box = None
-            for frame, mask, excluded in zip(frames, masks, exclude, strict=True):
-                excluded = self._with_robot_pixels(frame, excluded)
+            for frame, mask, skip in zip(frames, masks, excluded, strict=True):
+                if mask is None and box is not None:
+                    unmasked_target = pixels_in_box(frame.depth_m, frame.intrinsics,
+                                                    frame.world_T_camera, box)
+                    skip = unmasked_target if skip is None else skip | unmasked_target
                 self.integrate_depth(frame.depth_m, frame.intrinsics, frame.world_T_camera, mask,
-                                     frame.stamp_s, excluded)
-                if mask is not None:
-                    target = np.asarray(mask, bool) if excluded is None else \
-                        np.asarray(mask, bool) & ~np.asarray(excluded, bool)
-                    frame_box = target_box_from_mask(frame.depth_m, target, frame.intrinsics,
-                                                     frame.world_T_camera, self.config)
-                    if frame_box is not None:
-                        box = frame_box if box is None else box.union(frame_box)
+                                     frame.stamp_s, skip)
             if box is not None:
                 self.target_box = box
             self._revision += 1

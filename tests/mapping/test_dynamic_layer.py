@@ -66,6 +66,21 @@ def test_masked_target_stays_out_of_the_static_layer(frames):
     assert not dynamic_occupied[~near_target & (centres[..., 2] > 0.6)].any()
 
 
+def test_a_camera_without_a_mask_does_not_fuse_the_target_into_the_static_layer(frames):
+    """Half the cameras have no mask (their trackers have not found the target, as for a
+    carried object entering a body camera's view): their pixels inside the target box, which
+    the other cameras' masks give, only carve free space."""
+    masks = [m if i < 3 else None for i, m in enumerate(_masks(frames))]
+    mapper = fuse(frames, CONFIG, masks=masks)
+    mapper.set_target_box(None)  # no carve-out: what the static layer holds
+    grid = mapper.publish()
+    assert np.all(grid.query(_target_interior_points()) > 0)
+    assert grid.query(np.array([[0.95, 0.15, 0.38]]))[0] < 0.03  # the table is still fused
+    unmasked = fuse(frames[3:], CONFIG)
+    unmasked.set_target_box(None)
+    assert np.all(unmasked.publish().query(_target_interior_points()) < 0.03)
+
+
 def test_target_box_from_mask_encloses_the_target(frames):
     mapper = fuse(frames, CONFIG, masks=_masks(frames))
     box = mapper.target_box
