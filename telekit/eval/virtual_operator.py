@@ -43,7 +43,8 @@ class VirtualOperatorConfig:
         settled_speed_m_s: the person judges the remaining error only once the claw moves
             slower than this (they wait for the robot to catch up with their hand).
         set_down_clearance_m: how far above the place surface the person lowers the object's
-            base before opening the claw (they hold it at the height they grasped it).
+            base before opening the claw (they hold it at the height they grasped it, and
+            correct what they see of the object against the zone as in the approach).
         level_gain_1_s: while carrying an object the person turns their hand against the lean
             they see, at this rate per radian of lean (they keep the drill upright).
         max_corrections: corrective movements before the person closes the claw anyway.
@@ -92,7 +93,7 @@ class OperatorView:
         holding: whether the claw visibly holds the target.
         target_body_m: the true graspable point of the target (the person perceives it with
             the per-trial error of the config).
-        target_centre_body_m: the target's reference point (the wheel's centre).
+        target_centre_body_m: the target's reference point (the wheel's centre, the drill's base).
         place_body_m: the centre of the drop zone's top (pick task), else None.
         assistance_ready: the interface shows that the target is grounded and tracked (or
             that grounding failed); the person holds the view still until then.
@@ -330,9 +331,20 @@ class VirtualOperator:
                 self._reach(now, view.place_body_m + [0.0, 0.0, set_down], cfg.approach_speed_m_s,
                             overshoot=False)
                 self._enter("lower", now)
-        elif phase == "lower":
-            if segment_done and self._elapsed(now) > 0.3:
-                self._enter("release", now)
+        elif phase == "lower":  # correct what they see of the object over the zone, then let go
+            if segment_done and self._elapsed(now) > cfg.reaction_delay_s and \
+                    tool_speed < cfg.settled_speed_m_s:
+                seen_error = view.place_body_m + [0.0, 0.0, cfg.set_down_clearance_m] - \
+                    view.target_centre_body_m
+                corrections = st.extra.get("place_corrections", 0)
+                if np.linalg.norm(seen_error) > cfg.dead_zone_m and \
+                        corrections < cfg.max_corrections:
+                    st.extra["place_corrections"] = corrections + 1
+                    self._reach(now, self._hand + cfg.correction_gain * seen_error,
+                                cfg.approach_speed_m_s, overshoot=False)
+                    self._enter("lower", now)
+                else:
+                    self._enter("release", now)
         elif phase == "release":
             gesture = "open_palm"
             if self._elapsed(now) >= cfg.gesture_hold_s:  # back out of the claw's mouth first

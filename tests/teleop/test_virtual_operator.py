@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from telekit.eval.virtual_operator import OperatorView, VirtualOperator, VirtualOperatorConfig
 
@@ -14,18 +15,24 @@ EXACT = VirtualOperatorConfig(depth_error_std_m=0.0, lateral_error_std_m=0.0, tr
 
 
 def _play(person: VirtualOperator, seconds: float, target=lambda now, tool: TARGET,
-          holding=lambda phase: phase in ("lift", "carry", "lower"), start_s: float = 0.0):
-    """Step the person at 30 Hz; the claw follows their hand one frame late."""
-    tool, poses = np.array([0.6, 0.0, 0.3]), []
+          holding=lambda phase: phase in ("lift", "carry", "lower"),
+          held_back_m=(0.0, 0.0, 0.0)):
+    """Step the person at 30 Hz; the claw follows their hand one frame late (``held_back_m``
+    short of it while carrying) and carries the object (its reference point keeps its offset
+    from the claw) while ``holding``."""
+    tool, poses, carried = np.array([0.6, 0.0, 0.3]), [], None
     for i in range(int(seconds * FPS)):
-        now = start_s + i / FPS
+        now = i / FPS
         phase = poses[-1].phase if poses else "start"
+        if holding(phase) and carried is None:
+            carried = TARGET - tool
         view = OperatorView(now_s=now, tool_body_m=tool.copy(), holding=holding(phase),
-                            target_body_m=target(now, tool), target_centre_body_m=TARGET,
+                            target_body_m=target(now, tool),
+                            target_centre_body_m=TARGET if carried is None else tool + carried,
                             place_body_m=PLACE)
         pose = person.update(view)
         poses.append(pose)
-        tool = pose.hand_body_m.copy()
+        tool = pose.hand_body_m + (np.asarray(held_back_m) if carried is not None else 0.0)
     return poses
 
 
@@ -74,6 +81,19 @@ def test_a_target_pushed_during_the_approach_makes_the_person_back_off_then_grab
     close_s = _first(poses, "close") / FPS
     assert back_off / FPS < close_s < _first(calm, "close") / FPS + 10.0
     assert "reach" not in phases[back_off:]
+
+
+@pytest.mark.parametrize("held_back_m", [(0.0, 0.0, 0.0), (-0.04, 0.03, 0.02)])
+def test_the_object_is_set_down_on_the_zone_then_released(held_back_m):
+    """The person corrects what they see of the carried object against the zone (here also
+    when the claw stays 5.4 cm short of their hand) before opening the claw."""
+    poses = _play(VirtualOperator("pick", "shared", EXACT, seed=0), 40.0,
+                  held_back_m=held_back_m)
+    release, lift = _first(poses, "release"), _first(poses, "lift")
+    carried = TARGET - poses[lift - 1].hand_body_m  # object reference point − claw
+    placed = poses[release - 1].hand_body_m + np.array(held_back_m) + carried
+    assert np.linalg.norm(placed - PLACE - [0.0, 0.0, EXACT.set_down_clearance_m]) \
+        <= EXACT.dead_zone_m
 
 
 def test_after_releasing_the_person_backs_out_along_the_approach_then_rises():
