@@ -121,6 +121,13 @@ class GestureInterpreter:
         return GestureState(raw=raw, gesture=self.gesture, mode=self.mode, gripper=self.gripper,
                             events=tuple(events), pending=pending)
 
+    def set_gripper(self, state: str) -> None:
+        """Record a claw state that the robot set by itself (its autonomous grasp closed the
+        claw), so that the next Open Palm releases it."""
+        if state not in ("open", "closed"):
+            raise ValueError(f"gripper state {state!r}: must be 'open' or 'closed'")
+        self.gripper = state
+
     def _events(self, gesture: str) -> list[str]:
         if gesture == "open_palm" and self.gripper != "open":
             self.gripper = "open"

@@ -139,6 +139,11 @@ class OperatorTracker:
         if self._landmarker is not None:
             self._landmarker.close()
 
+    def set_gripper(self, state: str) -> None:
+        """The claw's state as the robot left it ("open"/"closed"; see
+        :meth:`GestureInterpreter.set_gripper`)."""
+        self.gestures.set_gripper(state)
+
     def step(self, frame: OperatorFrame) -> TrackResult:
         timings = {"pose": 0.0, "hands": 0.0}
         landmarks = frame.landmarks

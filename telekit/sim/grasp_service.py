@@ -2,7 +2,9 @@
 
 Seeded with a pixel of the hand image, it back-projects the pixel with the measured depth, then
 does what the real service does for the last centimetres: a straight approach from a pre-grasp
-pose along the camera's horizontal viewing direction, claw level (or rolled as asked), closure.
+pose along the camera's horizontal viewing direction, the claw rolled so that its jaws close
+across the object's narrower extent at the pixel (measured in the depth image, as the real
+service plans from depth; or rolled as asked), closure.
 Its failure source is the one the paper reports: the depth at the grasp pixel is measured with
 noise and occasional outliers, which misplaces the grasp.
 """
@@ -34,6 +36,9 @@ class GraspServiceConfig:
             ends up inside the jaws, not at their tips).
         approach_s: time for each of the two straight segments.
         close_s: time given to the claw to close.
+        surface_step_m: a depth change larger than this between neighbouring pixels ends the
+            object's surface when its extent at the grasp pixel is measured.
+        max_extent_m: the longest extent measured (half of it each way from the pixel).
     """
 
     depth_error_std_m: float = 0.008
@@ -43,6 +48,8 @@ class GraspServiceConfig:
     push_in_m: float = 0.04
     approach_s: float = 1.5
     close_s: float = 0.8
+    surface_step_m: float = 0.02
+    max_extent_m: float = 0.15
 
 
 def _median_depth(depth_m: np.ndarray, u: int, v: int, half: int = 2) -> float | None:
@@ -51,10 +58,53 @@ def _median_depth(depth_m: np.ndarray, u: int, v: int, half: int = 2) -> float |
     return float(np.median(valid)) if valid.size else None
 
 
+def surface_extent_m(frame: CameraFrame, pixel_uv: tuple[int, int], direction_world: np.ndarray,
+                     config: GraspServiceConfig) -> float:
+    """Length (m) of the object's surface through ``pixel_uv`` along a world direction: walk
+    the depth image both ways from the pixel until the depth steps by more than
+    ``config.surface_step_m`` (the object's edge) or ``config.max_extent_m`` is covered."""
+    depth = frame.depth_m
+    height, width = depth.shape
+    u0, v0 = pixel_uv
+    camera_R_world = frame.world_T_camera[:3, :3].T
+    d = camera_R_world @ direction_world
+    z = float(depth[v0, u0])
+    step = np.array([d[0], d[1]]) * frame.intrinsics.fx  # pixels per metre along d, at depth 1
+    if z <= 0 or np.linalg.norm(step) < 1e-9:
+        return 0.0
+    step /= np.linalg.norm(step)
+    ends = []
+    for sign in (1.0, -1.0):
+        previous, (u, v) = z, (float(u0), float(v0))
+        last = (u0, v0, z)
+        for _ in range(int(config.max_extent_m / 2 * frame.intrinsics.fx / z)):  # each way
+            u, v = u + sign * step[0], v + sign * step[1]
+            iu, iv = int(round(u)), int(round(v))
+            if not (0 <= iu < width and 0 <= iv < height):
+                break
+            current = float(depth[iv, iu])
+            if current <= 0 or abs(current - previous) > config.surface_step_m:
+                break
+            previous, last = current, (iu, iv, current)
+        ends.append(deproject_pixels(frame.intrinsics, np.array(last[:2], float), last[2]))
+    return float(np.linalg.norm(ends[0] - ends[1]))
+
+
+def _planned_roll_rad(frame: CameraFrame, pixel_uv: tuple[int, int], up: np.ndarray,
+                      side: np.ndarray, config: GraspServiceConfig) -> float:
+    """0 (claw level, jaws closing vertically) unless the object is taller than wide at the
+    pixel: then π/2, so that the jaws close across it horizontally."""
+    tall = surface_extent_m(frame, pixel_uv, up, config)
+    wide = surface_extent_m(frame, pixel_uv, side, config)
+    return np.pi / 2 if tall > wide else 0.0
+
+
 def simulated_grasp_at_pixel(robot, frame: CameraFrame, pixel_uv: tuple[float, float],
                              rng: np.random.Generator, config: GraspServiceConfig,
-                             roll_rad: float = 0.0, control_dt_s: float = 0.02) -> GraspResult:
-    """Run the stand-in on a SimRobot; blocks while simulated time advances."""
+                             roll_rad: float | None = None, control_dt_s: float = 0.02
+                             ) -> GraspResult:
+    """Run the stand-in on a SimRobot; blocks while simulated time advances. ``roll_rad`` None
+    plans the claw's roll from the depth image (:func:`surface_extent_m`)."""
     u, v = (int(round(c)) for c in pixel_uv)
     height, width = frame.depth_m.shape
     if not (0 <= u < width and 0 <= v < height):
@@ -72,7 +122,10 @@ def simulated_grasp_at_pixel(robot, frame: CameraFrame, pixel_uv: tuple[float, f
     approach /= max(np.linalg.norm(approach), 1e-9)
     up = np.array([0.0, 0.0, 1.0])
     side = np.cross(up, approach)
-    tool_z = np.cos(roll_rad) * up + np.sin(roll_rad) * side
+    if roll_rad is None:
+        roll_rad = _planned_roll_rad(frame, (u, v), up, side, config)
+    # roll about the approach axis as the controller's φ counts it (+π/2: tool z to the right)
+    tool_z = np.cos(roll_rad) * up - np.sin(roll_rad) * side
     world_T_body = robot.world_T_body()
     body_R_world = world_T_body[:3, :3].T
 

@@ -195,9 +195,10 @@ class SimRobot:
                     self._apply_finger(finger)
 
     def grasp_at_pixel(self, camera_frame: CameraFrame, pixel: tuple[float, float],
-                       roll_rad: float = 0.0) -> GraspResult:
+                       roll_rad: float | None = None) -> GraspResult:
         """The autonomous grasp primitive (stand-in for Spot's grasp service; blocks while
-        simulated time advances). Its depth error is drawn from the seeded noise stream."""
+        simulated time advances). Its depth error is drawn from the seeded noise stream; the
+        claw's roll is planned from the depth image unless ``roll_rad`` is given."""
         return simulated_grasp_at_pixel(self, camera_frame, pixel, self._rng,
                                         self.config.grasp_service, roll_rad)
 

@@ -181,6 +181,25 @@ def test_demo_gestures_give_events_in_order():
     assert modes == {"shared", "autonomous"}
 
 
+def test_a_claw_closed_by_the_robot_is_released_by_an_open_palm():
+    """After the autonomous grasp (two fingers, Closed Fist = execute, the robot closes the
+    claw) the interpreter still thinks "open" unless told; told, the Open Palm releases."""
+    hand = {g: hand_landmarks_local(g) for g in ("two", "closed_fist", "open_palm")}
+
+    def show(interpreter, gesture, frames=6):
+        return [e for _ in range(frames) for e in interpreter.update(hand[gesture]).events]
+
+    for told in (False, True):
+        interpreter = GestureInterpreter()
+        show(interpreter, "two")
+        assert show(interpreter, "closed_fist") == ["execute"]
+        if told:
+            interpreter.set_gripper("closed")
+        assert show(interpreter, "open_palm") == (["gripper_open"] if told else [])
+    with pytest.raises(ValueError, match="gripper state"):
+        GestureInterpreter().set_gripper("ajar")
+
+
 def test_gesture_debounce():
     interpreter = GestureInterpreter()
     fist, palm = hand_landmarks_local("closed_fist"), hand_landmarks_local("open_palm")
