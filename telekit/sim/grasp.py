@@ -56,7 +56,8 @@ class GraspConfig:
 
 @dataclass(frozen=True)
 class GraspEvent:
-    """``kind`` is "grasped", "released" or "closed_on_nothing"."""
+    """``kind`` is "grasped", "released", "closed_on_nothing" (the claw closed fully) or
+    "opened_empty" (a close that ended on something it does not hold, then opened again)."""
 
     kind: str
     stamp_s: float
@@ -89,6 +90,7 @@ class JawGrasp:
         self._constraint: int | None = None
         # a claw that starts closed has made no grasp attempt until it has been opened
         self._closed_reported = True
+        self._attempt = False  # closing after having been open, nothing grasped yet
         self.held_object: str | None = None
         #: finger angle at the moment of the grasp; the claw holds it instead of squeezing on
         self.held_finger_rad: float | None = None
@@ -104,8 +106,9 @@ class JawGrasp:
                 return GraspEvent("released", stamp_s, released)
             return None
         if commanded_fraction >= self.config.closing_below_fraction:
-            self._closed_reported = False
-            return None
+            empty, self._attempt, self._closed_reported = self._attempt, False, False
+            return GraspEvent("opened_empty", stamp_s) if empty else None
+        self._attempt = self._attempt or not self._closed_reported
         if finger_rad < self.config.opposing_finger_rad:  # the finger does not face the jaw yet
             return None
         for body, scene_body in self._bodies.items():
@@ -114,9 +117,10 @@ class JawGrasp:
                 self._attach(body, held_link)
                 self.held_object = scene_body.info.name
                 self.held_finger_rad = finger_rad
+                self._attempt = False
                 return GraspEvent("grasped", stamp_s, self.held_object)
         if finger_rad > self.config.closed_finger_rad and not self._closed_reported:
-            self._closed_reported = True
+            self._closed_reported, self._attempt = True, False
             return GraspEvent("closed_on_nothing", stamp_s)
         return None
 

@@ -5,8 +5,8 @@
   place zone.
 
 Failure causes (the paper's ablation table): ``contact`` (the arm touched anything but the
-target), ``missed_grasp`` (the claw closed on nothing, or the object was released before the
-task was done), ``timeout``.
+target), ``missed_grasp`` (the claw closed on nothing, or onto the target without holding it
+and opened again, or the object was released before the task was done), ``timeout``.
 """
 
 from __future__ import annotations
@@ -21,6 +21,9 @@ from telekit.sim.sim_robot import SimRobot
 __all__ = ["TaskSpec", "TaskStatus", "TaskMonitor", "TASKS", "FAILURE_CAUSES"]
 
 FAILURE_CAUSES = ("contact", "missed_grasp", "timeout")
+#: grasp events that end a grasp attempt without the target held → their detail
+_MISSES = {"closed_on_nothing": "the claw closed on nothing",
+           "opened_empty": "the claw closed without holding the target and opened again"}
 
 
 @dataclass(frozen=True)
@@ -94,10 +97,10 @@ class TaskMonitor:
                 self.status.grasped_at_s = event.stamp_s
                 if self.spec.name == "valve":
                     self._angle_at_grasp = self.robot.joint_angle_rad(self.spec.target)
-            elif event.kind == "closed_on_nothing":
+            elif event.kind in _MISSES:
                 self.status.grasp_attempts += 1
                 if self.status.grasp_attempts >= self.spec.max_grasp_attempts:
-                    return self._finish("missed_grasp", "the claw closed on nothing", now)
+                    return self._finish("missed_grasp", _MISSES[event.kind], now)
             elif event.kind == "released":
                 if self.spec.name == "pick" and self.status.lifted_m >= self.spec.lift_m:
                     self._released_after_lift = True

@@ -73,3 +73,27 @@ def test_touching_the_rim_with_one_jaw_only_is_no_grasp(valve_robot):
     robot.command_gripper(0.0)
     drive(robot, q, 1.0)
     assert robot.held_object is None
+
+
+def test_closing_onto_the_rim_tip_and_opening_again_is_a_missed_grasp(valve_robot):
+    """The claw stops 2 cm short of the rim (a depth misjudgement): the finger closes onto the
+    rim at the jaws' tips, holds nothing, and is opened again: one missed grasp."""
+    from telekit.sim.tasks import TASKS, TaskMonitor
+
+    robot = valve_robot
+    monitor = TaskMonitor(robot, TASKS.make("valve"))
+    rim_top = robot.catalog.affordance_points_world_m(valve_id(robot))[0]
+    robot.command_gripper(1.0)
+    move_tool_to(robot, rim_top + [-0.12, 0, 0.013])
+    q = move_tool_to(robot, rim_top + [-0.02, 0, 0.013])
+    assert monitor.update().outcome is None
+    robot.command_gripper(0.0)
+    drive(robot, q, 1.0)
+    touched, events = robot.drain_log()
+    assert robot.held_object is None and "wheel_valve" in touched
+    assert events == []  # the finger stopped on the rim: neither a grasp nor fully closed
+    robot.command_gripper(1.0)
+    drive(robot, q, 0.2)
+    status = monitor.update()
+    assert status.outcome == "missed_grasp", status.detail
+    assert status.detail == "the claw closed without holding the target and opened again"
