@@ -4,7 +4,7 @@ Seeded with a pixel of the hand image, it back-projects the pixel with the measu
 does what the real service does for the last centimetres: a straight approach from a pre-grasp
 pose along the camera's horizontal viewing direction, the claw rolled so that its jaws close
 across the object's narrower extent at the pixel (measured in the depth image, as the real
-service plans from depth; or rolled as asked), closure.
+service plans from depth), closure.
 Its failure source is the one the paper reports: the depth at the grasp pixel is measured with
 noise and occasional outliers, which misplaces the grasp.
 """
@@ -101,10 +101,9 @@ def _planned_roll_rad(frame: CameraFrame, pixel_uv: tuple[int, int], up: np.ndar
 
 def simulated_grasp_at_pixel(robot, frame: CameraFrame, pixel_uv: tuple[float, float],
                              rng: np.random.Generator, config: GraspServiceConfig,
-                             roll_rad: float | None = None, control_dt_s: float = 0.02
-                             ) -> GraspResult:
-    """Run the stand-in on a SimRobot; blocks while simulated time advances. ``roll_rad`` None
-    plans the claw's roll from the depth image (:func:`surface_extent_m`)."""
+                             control_dt_s: float = 0.02) -> GraspResult:
+    """Run the stand-in on a SimRobot; blocks while simulated time advances. The claw's roll
+    is planned from the depth image (:func:`surface_extent_m`)."""
     u, v = (int(round(c)) for c in pixel_uv)
     height, width = frame.depth_m.shape
     if not (0 <= u < width and 0 <= v < height):
@@ -122,8 +121,7 @@ def simulated_grasp_at_pixel(robot, frame: CameraFrame, pixel_uv: tuple[float, f
     approach /= max(np.linalg.norm(approach), 1e-9)
     up = np.array([0.0, 0.0, 1.0])
     side = np.cross(up, approach)
-    if roll_rad is None:
-        roll_rad = _planned_roll_rad(frame, (u, v), up, side, config)
+    roll_rad = _planned_roll_rad(frame, (u, v), up, side, config)
     # roll about the approach axis as the controller's φ counts it (+π/2: tool z to the right)
     tool_z = np.cos(roll_rad) * up - np.sin(roll_rad) * side
     world_T_body = robot.world_T_body()

@@ -194,13 +194,13 @@ class SimRobot:
                 if event.kind == "grasped":
                     self._apply_finger(finger)
 
-    def grasp_at_pixel(self, camera_frame: CameraFrame, pixel: tuple[float, float],
-                       roll_rad: float | None = None) -> GraspResult:
+    def grasp_at_pixel(self, camera_frame: CameraFrame,
+                       pixel: tuple[float, float]) -> GraspResult:
         """The autonomous grasp primitive (stand-in for Spot's grasp service; blocks while
         simulated time advances). Its depth error is drawn from the seeded noise stream; the
-        claw's roll is planned from the depth image unless ``roll_rad`` is given."""
+        claw's roll is planned from the depth image."""
         return simulated_grasp_at_pixel(self, camera_frame, pixel, self._rng,
-                                        self.config.grasp_service, roll_rad)
+                                        self.config.grasp_service)
 
     @property
     def held_object(self) -> str | None:
