@@ -47,7 +47,8 @@ class VirtualOperatorConfig:
             correct what they see of the object against the zone as in the approach).
         level_gain_1_s: while carrying an object the person turns their hand against the lean
             they see, at this rate per radian of lean (they keep the drill upright).
-        max_corrections: corrective movements before the person closes the claw anyway.
+        max_corrections: corrective movements before the person closes the claw (or, setting
+            an object down, opens it) anyway.
         disturbed_m: once the target is seen to move by more than this during the final
             approach (the claw is pushing it), the person reacts after the reaction delay:
             the first time they back off to the stand-off and approach the target where it
@@ -208,6 +209,24 @@ class VirtualOperator:
         self._state.extra["hold_height_m"] = self._hand[2] - view.target_centre_body_m[2]
         self._enter("turn" if self.task == "valve" else "lift", now)
 
+    def _settled(self, now: float, tool_speed_m_s: float) -> bool:
+        """The person judges an error only after their reaction delay in this phase and once
+        the claw has slowed down."""
+        return self._elapsed(now) > self.config.reaction_delay_s and \
+            tool_speed_m_s < self.config.settled_speed_m_s
+
+    def _correct_or_go_on(self, now: float, seen_error_m: np.ndarray, next_phase: str) -> None:
+        """One corrective movement removing ``correction_gain`` of a seen error (the phase
+        starts again); an error inside the dead zone, or no corrections left → ``next_phase``."""
+        cfg, st = self.config, self._state
+        if np.linalg.norm(seen_error_m) > cfg.dead_zone_m and st.corrections < cfg.max_corrections:
+            st.corrections += 1
+            self._reach(now, self._hand + cfg.correction_gain * seen_error_m,
+                        cfg.approach_speed_m_s, overshoot=False)
+            self._enter(st.phase, now)
+        else:
+            self._enter(next_phase, now)
+
     def _approach_direction(self) -> np.ndarray:
         return np.array([1.0, 0.0, 0.0])  # both targets are approached moving forward
 
@@ -282,17 +301,8 @@ class VirtualOperator:
                     st.extra["backed_off"] = True
                     self._reach(now, pregrasp, cfg.approach_speed_m_s, overshoot=False)
                     self._enter("settle", now)
-            elif segment_done and self._elapsed(now) > cfg.reaction_delay_s and \
-                    tool_speed < cfg.settled_speed_m_s:
-                seen_error = target - view.tool_body_m
-                if np.linalg.norm(seen_error) > cfg.dead_zone_m and \
-                        st.corrections < cfg.max_corrections:
-                    st.corrections += 1
-                    self._reach(now, self._hand + cfg.correction_gain * seen_error,
-                                cfg.approach_speed_m_s, overshoot=False)
-                    self._enter("approach", now)
-                else:
-                    self._enter("close", now)
+            elif segment_done and self._settled(now, tool_speed):
+                self._correct_or_go_on(now, target - view.tool_body_m, "close")
         elif phase == "close":
             gesture = "closed_fist"
             if self._elapsed(now) >= cfg.gesture_hold_s + 0.4:
@@ -330,21 +340,12 @@ class VirtualOperator:
                 set_down = st.extra["hold_height_m"] + cfg.set_down_clearance_m
                 self._reach(now, view.place_body_m + [0.0, 0.0, set_down], cfg.approach_speed_m_s,
                             overshoot=False)
+                st.corrections = 0  # the set-down gets its own corrections
                 self._enter("lower", now)
         elif phase == "lower":  # correct what they see of the object over the zone, then let go
-            if segment_done and self._elapsed(now) > cfg.reaction_delay_s and \
-                    tool_speed < cfg.settled_speed_m_s:
-                seen_error = view.place_body_m + [0.0, 0.0, cfg.set_down_clearance_m] - \
-                    view.target_centre_body_m
-                corrections = st.extra.get("place_corrections", 0)
-                if np.linalg.norm(seen_error) > cfg.dead_zone_m and \
-                        corrections < cfg.max_corrections:
-                    st.extra["place_corrections"] = corrections + 1
-                    self._reach(now, self._hand + cfg.correction_gain * seen_error,
-                                cfg.approach_speed_m_s, overshoot=False)
-                    self._enter("lower", now)
-                else:
-                    self._enter("release", now)
+            if segment_done and self._settled(now, tool_speed):
+                self._correct_or_go_on(now, view.place_body_m + [0.0, 0.0, cfg.set_down_clearance_m]
+                                       - view.target_centre_body_m, "release")
         elif phase == "release":
             gesture = "open_palm"
             if self._elapsed(now) >= cfg.gesture_hold_s:  # back out of the claw's mouth first
