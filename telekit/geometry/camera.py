@@ -6,7 +6,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-__all__ = ["PinholeIntrinsics", "project_points", "deproject_pixels"]
+__all__ = ["PinholeIntrinsics", "project_points", "deproject_pixels", "deproject_mask"]
 
 
 @dataclass(frozen=True)
@@ -61,3 +61,11 @@ def deproject_pixels(intrinsics: PinholeIntrinsics, uv: np.ndarray, depth_m: np.
     x = (uv[..., 0] - intrinsics.cx) * d / intrinsics.fx
     y = (uv[..., 1] - intrinsics.cy) * d / intrinsics.fy
     return np.stack([x, y, d], axis=-1)
+
+
+def deproject_mask(intrinsics: PinholeIntrinsics, depth_m: np.ndarray, mask: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(v, u, points (N, 3)): the pixels where ``mask`` holds and their optical-frame points."""
+    v, u = np.nonzero(mask)
+    depth = np.asarray(depth_m, dtype=float)
+    return v, u, deproject_pixels(intrinsics, np.stack([u, v], axis=-1), depth[v, u])

@@ -21,7 +21,7 @@ import numpy as np
 import torch
 
 from telekit.errors import UserError
-from telekit.geometry.camera import PinholeIntrinsics, deproject_pixels
+from telekit.geometry.camera import PinholeIntrinsics, deproject_mask
 from telekit.geometry.distance_grid import DistanceGrid
 from telekit.geometry.transforms import transform_points
 from telekit.mapping.config import MapperConfig
@@ -57,10 +57,9 @@ def target_box_from_mask(depth_m: np.ndarray, mask: np.ndarray, intrinsics: Pinh
     depth = np.asarray(depth_m, dtype=float)
     valid = np.asarray(mask, dtype=bool) & (depth >= config.min_range_m) \
         & (depth <= config.max_range_m)
-    v, u = np.nonzero(valid)
-    if len(u) < config.target_min_pixels:
+    _, _, front = deproject_mask(intrinsics, depth, valid)
+    if len(front) < config.target_min_pixels:
         return None
-    front = deproject_pixels(intrinsics, np.stack([u, v], axis=-1), depth[v, u])
     back = front + config.target_thickness_m * front / np.linalg.norm(front, axis=1, keepdims=True)
     points = transform_points(world_T_camera, np.concatenate([front, back]))
     lo, hi = np.percentile(points, config.target_percentiles, axis=0)
@@ -72,11 +71,8 @@ def pixels_in_box(depth_m: np.ndarray, intrinsics: PinholeIntrinsics, world_T_ca
     """(H, W) bool: pixels whose back-projected depth point lies inside the world ``box``."""
     depth = np.asarray(depth_m, dtype=float)
     inside = np.zeros(depth.shape, dtype=bool)
-    v, u = np.nonzero(depth > 0)
-    if len(u):
-        points = transform_points(world_T_camera, deproject_pixels(
-            intrinsics, np.stack([u, v], axis=-1), depth[v, u]))
-        inside[v, u] = box.contains(points)
+    v, u, points = deproject_mask(intrinsics, depth, depth > 0)
+    inside[v, u] = box.contains(transform_points(world_T_camera, points))
     return inside
 
 
