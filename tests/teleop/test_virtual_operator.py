@@ -16,10 +16,10 @@ EXACT = VirtualOperatorConfig(depth_error_std_m=0.0, lateral_error_std_m=0.0, tr
 
 def _play(person: VirtualOperator, seconds: float, target=lambda now, tool: TARGET,
           holding=lambda phase: phase in ("lift", "carry", "lower"),
-          held_back_m=(0.0, 0.0, 0.0)):
+          held_back_m=(0.0, 0.0, 0.0), held_lean_rad: float = 0.0):
     """Step the person at 30 Hz; the claw follows their hand one frame late (``held_back_m``
     short of it while carrying) and carries the object (its reference point keeps its offset
-    from the claw) while ``holding``."""
+    from the claw, leaning by ``held_lean_rad``) while ``holding``."""
     tool, poses, carried = np.array([0.6, 0.0, 0.3]), [], None
     for i in range(int(seconds * FPS)):
         now = i / FPS
@@ -29,7 +29,8 @@ def _play(person: VirtualOperator, seconds: float, target=lambda now, tool: TARG
         view = OperatorView(now_s=now, tool_body_m=tool.copy(), holding=holding(phase),
                             target_body_m=target(now, tool),
                             target_centre_body_m=TARGET if carried is None else tool + carried,
-                            place_body_m=PLACE)
+                            place_body_m=PLACE,
+                            held_lean_rad=0.0 if carried is None else held_lean_rad)
         pose = person.update(view)
         poses.append(pose)
         tool = pose.hand_body_m + (np.asarray(held_back_m) if carried is not None else 0.0)
@@ -110,16 +111,10 @@ def test_after_releasing_the_person_backs_out_along_the_approach_then_rises():
 def test_carry_turns_the_hand_at_the_levelling_rate():
     """While carrying, the person turns their hand at level_gain_1_s × the lean they see (the
     sign that rights the drill is checked in the pick trials)."""
-    poses = _play(VirtualOperator("pick", "shared", EXACT, seed=0), 14.0)
-    lift = _first(poses, "lift")
-    person, rolls = VirtualOperator("pick", "shared", EXACT, seed=0), []
-    for i in range(len(poses)):
-        view = OperatorView(now_s=i / FPS, tool_body_m=poses[max(i - 1, 0)].hand_body_m,
-                            holding=i >= lift, target_body_m=TARGET,
-                            target_centre_body_m=TARGET, place_body_m=PLACE,
-                            held_lean_rad=0.1 if i >= lift else 0.0)
-        rolls.append(person.update(view).roll_rad)
-    assert rolls[lift - 1] == poses[lift - 1].roll_rad
-    held_s = (len(poses) - 1 - lift) / FPS
-    turned = rolls[-1] - poses[-1].roll_rad
+    upright = _play(VirtualOperator("pick", "shared", EXACT, seed=0), 14.0)
+    leaning = _play(VirtualOperator("pick", "shared", EXACT, seed=0), 14.0, held_lean_rad=0.1)
+    seen = _first(upright, "lift") + 1  # the first frame that shows the object held
+    assert leaning[seen - 1].roll_rad == upright[seen - 1].roll_rad
+    held_s = (len(upright) - 1 - seen) / FPS
+    turned = leaning[-1].roll_rad - upright[-1].roll_rad
     assert abs(turned - EXACT.level_gain_1_s * 0.1 * held_s) < EXACT.level_gain_1_s * 0.1 / FPS
