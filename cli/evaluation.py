@@ -39,6 +39,11 @@ def _csv(value: str, flag: str) -> tuple[str, ...]:
               show_default=True, help="Time limit of a trial in seconds of simulated time.")
 @click.option("--map", "map_source", type=click.Choice(["live", "truth"]), default="live",
               show_default=True, help="Distance field: live TSDF/ESDF or the scene's truth.")
+@click.option("--pf", type=click.Choice(["static", "accumulated"]), default="static",
+              show_default=True,
+              help="Reading of Eq. (pf) in the assisted conditions: one blend of the operator's "
+                   "command per cycle, or applied every cycle to the tracked reference "
+                   "(docs/control.md).")
 @click.option("--workers", type=click.IntRange(min=1), default=2, show_default=True,
               help="Parallel worker processes (one trial each, one torch thread).")
 @click.option("--ray", "ray_address", default=None,
@@ -48,14 +53,14 @@ def _csv(value: str, flag: str) -> tuple[str, ...]:
               help="Folder for ablation.json, trials.json and ablation.png.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
 def ablation(trials: int, tasks: str, conditions: str, seed: int, duration_s: float,
-             map_source: str, workers: int, ray_address: str | None, out_dir: Path | None,
+             map_source: str, pf: str, workers: int, ray_address: str | None, out_dir: Path | None,
              as_json: bool) -> None:
     """The paper's ablation: success / trials with Wilson 95% intervals and failure causes."""
     from telekit.eval.ablation import AblationPlan, aggregate, plot_ablation, run_ablation
 
     plan = AblationPlan(trials=trials, tasks=_csv(tasks, "--tasks"),
                         conditions=_csv(conditions, "--conditions"), seed=seed,
-                        duration_s=duration_s, map_source=map_source)
+                        duration_s=duration_s, map_source=map_source, pf=pf)
     console = Console(stderr=True)
     done = []
 
@@ -77,7 +82,7 @@ def ablation(trials: int, tasks: str, conditions: str, seed: int, duration_s: fl
         click.echo(json.dumps(summary))
         return
     table = Table(title=f"Ablation ({plan.trials} trials per cell, seed {plan.seed}, "
-                        f"{plan.map_source} map)")
+                        f"{plan.map_source} map, {plan.pf} PF)")
     table.add_column("condition")
     for task in plan.tasks:
         table.add_column(task)

@@ -48,6 +48,8 @@ costs:
 assist:                     # Eq. (pf)
   activation_radius_m: 0.4
   k_att: 0.2
+  accumulate: false         # true: Eq. (pf) every cycle on the tracked reference (docs/control.md)
+  claw_open_fraction: 0.9   # the field draws the claw in only while it is open
 safety:
   cycle_budget_s: 0.02      # over budget: execute the previous plan shifted by one step
   max_field_age_s: 2.0

@@ -124,6 +124,11 @@ class AssistConfig:
 
     activation_radius_m: float = 0.4  #: d_a (paper)
     k_att: float = 0.2  #: attraction gain, 0 < k_att < 1 (paper)
+    #: apply Eq. (pf) every cycle to the tracked reference (``AccumulatedField``); False: one
+    #: static blend of the operator's command per cycle (``potential_field``)
+    accumulate: bool = False
+    #: the claw counts as open (the field may draw it in) above this open fraction
+    claw_open_fraction: float = 0.9
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from telekit.control.assist import potential_field
+from telekit.control.assist import AccumulatedField, potential_field
 from telekit.control.config import ControllerConfig
 from telekit.control.mppi import MPPI
 from telekit.control.rollout import ArmRollout, RolloutGoal, integrate
@@ -98,6 +98,7 @@ class ArmController:
         self._p_reference_body: np.ndarray | None = None
         self._roll_rad = 0.0
         self._p_grasp_world: np.ndarray | None = None
+        self._assist = AccumulatedField(self.config.assist)
         self._mode = "shared"
         self._blend_from: np.ndarray | None = None
         self._blend_start_s: float | None = None
@@ -143,6 +144,7 @@ class ArmController:
         if mode != self._mode:
             self._blend_from = self._last_tracked
             self._blend_start_s = None
+            self._assist.reset()
         self._mode = mode
 
     def reset(self) -> None:
@@ -167,7 +169,8 @@ class ArmController:
         if age > self.config.safety.max_field_age_s:
             return self._hold(f"distance field is {age:.2f} s old (limit "
                               f"{self.config.safety.max_field_age_s:.2f} s)", q, now_s)
-        target, reason = self._tracked_reference(now_s)
+        claw_open = joint_state.gripper_open_fraction >= self.config.assist.claw_open_fraction
+        target, reason = self._tracked_reference(now_s, claw_open)
         if target is None:
             return self._hold(reason, q, now_s)
 
@@ -221,7 +224,8 @@ class ArmController:
         near = np.linalg.norm(p_tool - p_grasp) <= config.approach_radius_m
         return config.approach_activation_m if near else config.activation_m
 
-    def _tracked_reference(self, now_s: float) -> tuple[np.ndarray | None, str]:
+    def _tracked_reference(self, now_s: float, claw_open: bool
+                           ) -> tuple[np.ndarray | None, str]:
         p_grasp = self._p_grasp_body()
         if self._mode == "autonomous":
             if p_grasp is None:
@@ -230,7 +234,9 @@ class ArmController:
         else:
             if self._p_reference_body is None:
                 return None, "no reference yet"
-            target = potential_field(self._p_reference_body, p_grasp, self.config.assist)
+            target = self._assist.step(self._p_reference_body, p_grasp, claw_open) \
+                if self.config.assist.accumulate else \
+                potential_field(self._p_reference_body, p_grasp, self.config.assist)
         if not (np.all(np.isfinite(target)) and np.isfinite(self._roll_rad)):
             return None, "reference is not finite"
         if self._blend_from is not None:

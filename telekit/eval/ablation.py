@@ -29,6 +29,7 @@ class AblationPlan:
     seed: int = 0
     duration_s: float = 60.0
     map_source: str = "live"
+    pf: str = "static"
 
 
 def wilson_interval(successes: int, trials: int, z: float = 1.959964) -> tuple[float, float]:
@@ -51,7 +52,7 @@ def plan_trials(plan: AblationPlan) -> list[TrialSpec]:
     if bad_tasks:
         raise UserError(f"--tasks: unknown {bad_tasks}; valid: valve, pick")
     return [TrialSpec(task=task, condition=condition, seed=plan.seed + k,
-                      duration_s=plan.duration_s, map_source=plan.map_source)
+                      duration_s=plan.duration_s, map_source=plan.map_source, pf=plan.pf)
             for task in plan.tasks for condition in plan.conditions for k in range(plan.trials)]
 
 
@@ -126,7 +127,7 @@ def aggregate(plan: AblationPlan, results: list[dict]) -> dict:
     wall = [r["wall_time_s"] for r in results]
     sim = [r["sim_time_s"] for r in results]
     return {"conditions": table, "seed": plan.seed, "trials_per_cell": plan.trials,
-            "tasks": list(plan.tasks), "map": plan.map_source,
+            "tasks": list(plan.tasks), "map": plan.map_source, "pf": plan.pf,
             "sim_time_s_total": round(sum(sim), 2), "wall_time_s_total": round(sum(wall), 2),
             "real_time_factor": round(sum(sim) / max(sum(wall), 1e-9), 3)}
 

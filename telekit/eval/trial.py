@@ -34,7 +34,10 @@ from telekit.sim.sim_robot import SimConfig, SimRobot
 from telekit.sim.tasks import TASKS, TaskMonitor
 from telekit.teleop import TeleopConfig, TeleopLog, TeleopLoop
 
-__all__ = ["CONDITIONS", "TrialSpec", "TrialResult", "run_trial"]
+__all__ = ["CONDITIONS", "PF_READINGS", "TrialSpec", "TrialResult", "run_trial"]
+
+#: readings of Eq. (pf): one static blend per cycle, or accumulated on the tracked reference
+PF_READINGS = ("static", "accumulated")
 
 #: condition → (collision costs on, potential field on, autonomous grasp)
 CONDITIONS = {
@@ -60,6 +63,9 @@ class TrialSpec:
         pixel_noise_px / depth_noise_m: landmark pixel noise and operator-camera depth noise.
         jitter: per-trial scene pose jitter.
         smoother: the operator tracker's smoother, "ema" or "kalman".
+        pf: the reading of Eq. (pf) in the assisted conditions: "static" (one blend of the
+            operator's command per cycle) or "accumulated" (applied every cycle to the tracked
+            reference; ``telekit.control.assist``).
     """
 
     task: str = "valve"
@@ -72,6 +78,7 @@ class TrialSpec:
     depth_noise_m: float = 0.01
     jitter: bool = True
     smoother: str = "ema"
+    pf: str = "static"
 
 
 @dataclass(frozen=True)
@@ -97,6 +104,7 @@ class TrialResult:
     def summary(self) -> dict:
         return {
             "task": self.spec.task, "condition": self.spec.condition, "seed": self.spec.seed,
+            "pf": self.spec.pf,
             "success": self.success, "outcome": self.outcome, "detail": self.detail,
             "contacts": self.contacts, "sim_time_s": round(self.sim_time_s, 3),
             "wall_time_s": round(self.wall_time_s, 3),
@@ -178,7 +186,7 @@ def _paced(step: Callable[[float], None]) -> Callable[[float], None]:
     return advance
 
 
-def _controller(collision: bool, assist: bool, robot: SimRobot) -> ArmController:
+def _controller(collision: bool, assist: bool, robot: SimRobot, pf: str) -> ArmController:
     config = load_controller_config()
     costs = config.costs
     if not collision:
@@ -186,7 +194,10 @@ def _controller(collision: bool, assist: bool, robot: SimRobot) -> ArmController
             costs, self_collision=dataclasses.replace(costs.self_collision, weight=0.0),
             world_collision=dataclasses.replace(costs.world_collision, weight=0.0))
     safety = dataclasses.replace(config.safety, cycle_budget_s=float("inf"))  # deterministic
-    assist_cfg = config.assist if assist else dataclasses.replace(config.assist, k_att=0.0)
+    if pf not in PF_READINGS:
+        raise ValueError(f"unknown pf reading {pf!r}; valid: {', '.join(PF_READINGS)}")
+    assist_cfg = dataclasses.replace(config.assist, accumulate=pf == "accumulated",
+                                     k_att=config.assist.k_att if assist else 0.0)
     config = dataclasses.replace(config, costs=costs, safety=safety, assist=assist_cfg)
     return ArmController(config, model=robot.model, world_T_body=robot.world_T_body())
 
@@ -224,7 +235,7 @@ def run_trial(spec: TrialSpec, robot: SimRobot | None = None,
         else:
             fixed = robot.ground_truth_distance_grid(exclude=(task.target,))
         tracker = OperatorTracker(OperatorConfig(smoother=SmootherConfig(kind=spec.smoother)))
-        loop = TeleopLoop(robot, operator, tracker, _controller(collision, assist, robot),
+        loop = TeleopLoop(robot, operator, tracker, _controller(collision, assist, robot, spec.pf),
                           TeleopConfig(prompt=(prompt or task.prompt) if ground else None),
                           advance=_paced(robot.step) if real_time else robot.step,
                           world_T_tool=lambda: robot.world_T_link("tool"), mapper=mapper,

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from telekit.control.assist import potential_field
+from telekit.control.assist import AccumulatedField, potential_field
 from telekit.control.config import AssistConfig
 
 
@@ -42,3 +42,60 @@ def test_operator_can_always_pull_away():
         farther = p_t + 0.05 * (p_t - p_g) / max(distance, 1e-9)
         assert np.linalg.norm(p_g - potential_field(farther, p_g, config)) >= \
             np.linalg.norm(p_g - out) - 1e-12
+
+
+# ------------------------------------------------------------ Eq. (pf) applied every cycle
+def _run(field, commands, p_g, claw_open=True):
+    return np.array([field.step(p, p_g, claw_open) for p in commands])
+
+
+def test_accumulated_field_converges_onto_the_target_while_the_command_stays_offset():
+    field = AccumulatedField(AssistConfig(activation_radius_m=0.4, k_att=0.2))
+    p_g = np.array([0.8, 0.0, 0.4])
+    p_t = p_g + [-0.05, 0.02, 0.03]  # a person misjudging the target by 6 cm, holding still
+    out = _run(field, [p_t] * 60, p_g)
+    np.testing.assert_allclose(out[0], potential_field(p_t, p_g))  # the first cycle is Eq. (pf)
+    distances = np.linalg.norm(out - p_g, axis=1)
+    assert np.all(np.diff(distances) < 0)  # progressively tightening
+    np.testing.assert_allclose(distances, np.linalg.norm(p_t - p_g) * 0.8 ** np.arange(1, 61))
+    assert distances[-1] < 1e-6
+
+
+def test_accumulated_field_passes_the_operators_motion_and_releases_outside_the_radius():
+    config = AssistConfig(activation_radius_m=0.4, k_att=0.2)
+    field = AccumulatedField(config)
+    p_g = np.zeros(3)
+    _run(field, [np.array([0.1, 0.0, 0.0])] * 80, p_g)  # converged: the offset is −0.1 m in x
+    moved = field.step(np.array([0.1, 0.05, 0.0]), p_g, True)
+    # the 5 cm of the operator's motion arrive, less k_att of it (Eq. (pf) on the moved reference)
+    np.testing.assert_allclose(moved, [0.0, 0.8 * 0.05, 0.0], atol=1e-7)
+    away = np.array([0.6, 0.0, 0.0])
+    out = _run(field, [away] * 40, p_g)  # out of d_a: back to the command, smoothly
+    steps = np.linalg.norm(np.diff(out, axis=0), axis=1)
+    assert steps.max() <= config.k_att * 0.1 + 1e-9
+    np.testing.assert_allclose(out[-1], away, atol=1e-4)
+
+
+def test_accumulated_field_holds_its_offset_while_the_claw_is_closed_and_after_a_release():
+    field = AccumulatedField(AssistConfig())
+    p_g = np.zeros(3)
+    p_t = np.array([0.05, 0.0, 0.0])
+    _run(field, [p_t] * 40, p_g)
+    offset = field.offset_body_m.copy()
+    turn = [p_t + [0.0, 0.1 * np.sin(a), 0.1 * (1 - np.cos(a))] for a in np.linspace(0, 1.5, 30)]
+    np.testing.assert_allclose(_run(field, turn, p_g, claw_open=False), np.array(turn) + offset)
+    # released inside d_a: the claw backs away with the hand, not drawn back onto the object
+    back = [turn[-1] + [0.01 * k, 0.0, 0.0] for k in range(1, 11)]
+    np.testing.assert_allclose(_run(field, back, p_g, claw_open=True), np.array(back) + offset)
+    # leaving d_a re-arms the field (and lets the offset decay)
+    _run(field, [np.array([0.5, 0.0, 0.0])], p_g)
+    before = field.step(p_t, p_g, True)
+    assert np.linalg.norm(field.step(p_t, p_g, True) - p_g) < np.linalg.norm(before - p_g)
+
+
+def test_accumulated_field_without_a_grasp_frame_or_gain_is_the_operators_command():
+    field = AccumulatedField(AssistConfig(k_att=0.0))
+    commands = np.random.default_rng(1).uniform(-0.3, 0.3, size=(50, 3))
+    np.testing.assert_array_equal(_run(field, commands, np.zeros(3)), commands)
+    field = AccumulatedField(AssistConfig())
+    np.testing.assert_array_equal(_run(field, commands, None), commands)

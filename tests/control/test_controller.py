@@ -130,6 +130,27 @@ def test_potential_field_applied_in_shared_mode(small_config, free_grid):
     np.testing.assert_allclose(out.p_reference_body_m, p_t + 0.2 * np.array([0.0, 0.2, 0.0]))
 
 
+def test_accumulated_potential_field_draws_the_tracked_reference_onto_the_target(
+        small_config, free_grid):
+    config = small_config()
+    config = dataclasses.replace(config, assist=dataclasses.replace(config.assist,
+                                                                    accumulate=True))
+    controller = ArmController(config)
+    controller.set_distance_field(free_grid())
+    p_t, p_g = _tool_body() + [0.0, 0.1, 0.0], _tool_body() + [0.0, 0.3, 0.0]
+    controller.set_reference(p_t, 0.0)
+    controller.set_grasp_frame(p_g)  # world = body here
+    open_claw = dataclasses.replace(_state(), gripper_open_fraction=1.0)
+    tracked = [controller.step(open_claw, 0.02 * k).p_reference_body_m for k in range(30)]
+    np.testing.assert_allclose(tracked[0], p_t + 0.2 * (p_g - p_t))  # one cycle: Eq. (pf)
+    np.testing.assert_allclose(tracked[-1], p_g, atol=1e-3)
+    # a closed claw holds the offset: the operator's motion moves the claw one to one
+    held = controller.step(_state(), 0.62).p_reference_body_m
+    controller.set_reference(p_t + [0.05, 0.0, 0.0], 0.0)
+    np.testing.assert_allclose(controller.step(_state(), 0.64).p_reference_body_m,
+                               held + [0.05, 0.0, 0.0])
+
+
 @pytest.mark.gpu
 @pytest.mark.skipif(not torch.cuda.is_available(), reason="needs CUDA")
 def test_cuda_matches_cpu(small_config, free_grid):
