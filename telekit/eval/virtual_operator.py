@@ -15,7 +15,7 @@ correcting. The parameters are set once (docs/eval.md) and never tuned on ablati
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -142,13 +142,39 @@ class _Segment:
 
 @dataclass
 class _State:
+    """The person's memory. Hand positions are robot-space metres (body frame).
+
+    Attributes:
+        phase / phase_start_s: what they are doing, since when.
+        segment: the reach in progress.
+        corrections: corrective movements made in this approach (or set-down).
+        grasp_hand_m: where the hand was when the claw took hold.
+        hold_height_m: how high above the object's base they hold it.
+        roll_rad: their own hand roll on top of the grasp roll (turning, levelling).
+        seen_s: when they last looked (for the levelling rate).
+        target_seen_m: where the target was when the final approach began.
+        disturbed_s: when they saw the claw push the target (None: not seen).
+        backed_off: they have backed off once from a pushed target.
+        wheel_start_rad / hand_angle_rad / turn_seen_s: the valve turn: the wheel's angle
+            when it began (None: not begun), how far the hand has gone round, last update.
+        raised: after the release they have backed out and risen clear.
+    """
+
     phase: str = "start"
     phase_start_s: float = 0.0
     segment: _Segment | None = None
     corrections: int = 0
     grasp_hand_m: np.ndarray | None = None
+    hold_height_m: float = 0.0
     roll_rad: float = 0.0
-    extra: dict = field(default_factory=dict)
+    seen_s: float = 0.0
+    target_seen_m: np.ndarray | None = None
+    disturbed_s: float | None = None
+    backed_off: bool = False
+    wheel_start_rad: float | None = None
+    hand_angle_rad: float = 0.0
+    turn_seen_s: float = 0.0
+    raised: bool = False
 
 
 class VirtualOperator:
@@ -206,7 +232,7 @@ class VirtualOperator:
         """The claw holds the target: remember where, then turn the valve or lift the drill."""
         self._state.grasp_hand_m = self._hand.copy()
         # how high above the object's base the person holds it (to set it down later)
-        self._state.extra["hold_height_m"] = self._hand[2] - view.target_centre_body_m[2]
+        self._state.hold_height_m = self._hand[2] - view.target_centre_body_m[2]
         self._enter("turn" if self.task == "valve" else "lift", now)
 
     def _settled(self, now: float, tool_speed_m_s: float) -> bool:
@@ -243,8 +269,8 @@ class VirtualOperator:
                                / (now - self._last_tool[0]))
         self._last_tool = (now, view.tool_body_m.copy())
         if st.phase in ("lift", "carry", "lower"):  # keep the carried object upright
-            st.roll_rad += cfg.level_gain_1_s * view.held_lean_rad * (now - st.extra["seen_s"])
-        st.extra["seen_s"] = now
+            st.roll_rad += cfg.level_gain_1_s * view.held_lean_rad * (now - st.seen_s)
+        st.seen_s = now
         segment_done = st.segment is None or st.segment.done(now)
         if st.segment is not None:
             self._hand = st.segment.at(now)
@@ -285,20 +311,20 @@ class VirtualOperator:
                 self._reach(now, pregrasp, cfg.approach_speed_m_s, overshoot=False)
                 self._enter("settle", now)
         elif phase == "settle":
-            st.extra["target_seen_m"] = view.target_body_m.copy()
-            st.extra.pop("disturbed_s", None)
+            st.target_seen_m = view.target_body_m.copy()
+            st.disturbed_s = None
             if segment_done:
                 self._reach(now, target, cfg.approach_speed_m_s, overshoot=False)
                 self._enter("approach", now)
         elif phase == "approach":
-            moved = np.linalg.norm(view.target_body_m - st.extra["target_seen_m"])
-            if moved > cfg.disturbed_m:
-                st.extra.setdefault("disturbed_s", now)
-            if now - st.extra.get("disturbed_s", np.inf) >= cfg.reaction_delay_s:
-                if st.extra.get("backed_off"):  # pushing it again: grab it now
+            moved = np.linalg.norm(view.target_body_m - st.target_seen_m)
+            if moved > cfg.disturbed_m and st.disturbed_s is None:
+                st.disturbed_s = now
+            if st.disturbed_s is not None and now - st.disturbed_s >= cfg.reaction_delay_s:
+                if st.backed_off:  # pushing it again: grab it now
                     self._enter("close", now)
                 else:  # the claw is pushing the target: back off, approach where it now is
-                    st.extra["backed_off"] = True
+                    st.backed_off = True
                     self._reach(now, pregrasp, cfg.approach_speed_m_s, overshoot=False)
                     self._enter("settle", now)
             elif segment_done and self._settled(now, tool_speed):
@@ -308,17 +334,16 @@ class VirtualOperator:
             if self._elapsed(now) >= cfg.gesture_hold_s + 0.4:
                 self._holding(view, now)
         elif phase == "turn":
-            if "wheel_start_rad" not in st.extra:
-                st.extra["wheel_start_rad"] = view.target_angle_rad
-                st.extra["hand_angle_rad"] = 0.0
-                st.extra["last_s"] = now
-            turned = abs(view.target_angle_rad - st.extra["wheel_start_rad"])
+            if st.wheel_start_rad is None:
+                st.wheel_start_rad, st.hand_angle_rad = view.target_angle_rad, 0.0
+                st.turn_seen_s = now
+            turned = abs(view.target_angle_rad - st.wheel_start_rad)
             if turned < np.deg2rad(cfg.turn_deg):  # keep turning until the wheel has gone round
-                st.extra["hand_angle_rad"] = min(
-                    st.extra["hand_angle_rad"]
-                    + np.deg2rad(cfg.turn_rate_deg_s) * (now - st.extra["last_s"]), np.pi)
-            st.extra["last_s"] = now
-            angle = st.extra["hand_angle_rad"]
+                st.hand_angle_rad = min(
+                    st.hand_angle_rad + np.deg2rad(cfg.turn_rate_deg_s) * (now - st.turn_seen_s),
+                    np.pi)
+            st.turn_seen_s = now
+            angle = st.hand_angle_rad
             centre = view.target_centre_body_m + self.perception_error_m
             rotation = np.array([[1, 0, 0], [0, np.cos(angle), -np.sin(angle)],
                                  [0, np.sin(angle), np.cos(angle)]])
@@ -337,7 +362,7 @@ class VirtualOperator:
                 self._enter("carry", now)
         elif phase == "carry":
             if segment_done:
-                set_down = st.extra["hold_height_m"] + cfg.set_down_clearance_m
+                set_down = st.hold_height_m + cfg.set_down_clearance_m
                 self._reach(now, view.place_body_m + [0.0, 0.0, set_down], cfg.approach_speed_m_s,
                             overshoot=False)
                 st.corrections = 0  # the set-down gets its own corrections
@@ -354,8 +379,8 @@ class VirtualOperator:
                 self._enter("retreat", now)
         elif phase == "retreat":
             gesture = "none"
-            if segment_done and "raised" not in st.extra:  # then up, clear of the object
-                st.extra["raised"] = True
+            if segment_done and not st.raised:  # then up, clear of the object
+                st.raised = True
                 self._reach(now, self._hand + [0.0, 0.0, 0.10], cfg.approach_speed_m_s, False)
         # the claw is rolled for the grasp only once the reach toward the target has begun
         preparing = st.phase in ("mode", "execute", "wait_autonomous", "open")
