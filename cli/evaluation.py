@@ -19,6 +19,13 @@ PAPER_TABLE = {  # Table I of the paper, 5 trials per cell: (valve, pick)
 }
 
 
+#: the reading of Eq. (pf) (telekit.control.assist), shared with ``telekit teleop --sim``
+PF_OPTION = click.option(
+    "--pf", type=click.Choice(["static", "accumulated"]), default="static", show_default=True,
+    help="Reading of Eq. (pf): one blend of the operator's command per cycle, or applied every "
+         "cycle to the tracked reference (docs/control.md).")
+
+
 def _csv(value: str, flag: str) -> tuple[str, ...]:
     items = tuple(v.strip() for v in value.split(",") if v.strip())
     if not items:
@@ -39,11 +46,7 @@ def _csv(value: str, flag: str) -> tuple[str, ...]:
               show_default=True, help="Time limit of a trial in seconds of simulated time.")
 @click.option("--map", "map_source", type=click.Choice(["live", "truth"]), default="live",
               show_default=True, help="Distance field: live TSDF/ESDF or the scene's truth.")
-@click.option("--pf", type=click.Choice(["static", "accumulated"]), default="static",
-              show_default=True,
-              help="Reading of Eq. (pf) in the assisted conditions: one blend of the operator's "
-                   "command per cycle, or applied every cycle to the tracked reference "
-                   "(docs/control.md).")
+@PF_OPTION
 @click.option("--workers", type=click.IntRange(min=1), default=2, show_default=True,
               help="Parallel worker processes (one trial each, one torch thread).")
 @click.option("--ray", "ray_address", default=None,

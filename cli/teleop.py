@@ -8,6 +8,7 @@ from pathlib import Path
 
 import click
 from rich.console import Console
+from telekit.cli.evaluation import PF_OPTION
 
 from telekit.errors import UserError
 from telekit.stats import median_p95
@@ -75,6 +76,7 @@ def _operator_source(spec: str, depth_constant: float | None):
 @click.option("--no-collision", is_flag=True, help="Ablation: no self/environment collision "
                                                    "costs in the controller.")
 @click.option("--no-assist", is_flag=True, help="Ablation: no potential-field assistance.")
+@PF_OPTION
 @click.option("--autonomous", is_flag=True,
               help="The operator hands the grasp to the autonomous mode (two fingers, fist).")
 @click.option("--map", "map_source", type=click.Choice(["live", "truth"]), default="live",
@@ -94,7 +96,7 @@ def _operator_source(spec: str, depth_constant: float | None):
 def teleop(use_sim: bool, use_spot: bool, hostname: str | None, dry_run: bool, synthetic: bool,
            base_url: str | None, vlm_model: str | None, api_key_env: str, task: str,
            operator_spec: str | None, prompt: str | None, no_collision: bool, no_assist: bool,
-           autonomous: bool, map_source: str, duration_s: float, seed: int,
+           pf: str, autonomous: bool, map_source: str, duration_s: float, seed: int,
            depth_constant: float | None, gui: bool, record_dir: Path | None,
            as_json: bool) -> None:
     """Teleoperate the arm: operator → grounding → map → potential field → MPPI → robot.
@@ -121,7 +123,7 @@ def teleop(use_sim: bool, use_spot: bool, hostname: str | None, dry_run: bool, s
     frames = None if operator_spec == "virtual" else _operator_source(operator_spec,
                                                                       depth_constant)
     spec = TrialSpec(task=task, condition=condition, seed=seed, duration_s=duration_s,
-                     map_source=map_source)
+                     map_source=map_source, pf=pf)
     result = run_trial(spec, operator_frames=frames, real_time=frames is not None,
                        prompt=prompt, gui=gui,
                        on_perception=None if recorder is None else recorder.on_perception)

@@ -32,6 +32,14 @@ def test_trials_are_paired_and_seeded():
         plan_trials(AblationPlan(conditions=("teleop+magic",)))
 
 
+def test_the_pf_reading_reaches_every_trial_and_the_summary():
+    plan = AblationPlan(trials=2, tasks=("valve", "pick"), conditions=("full",),
+                        pf="accumulated")
+    assert {s.pf for s in plan_trials(plan)} == {"accumulated"}
+    assert aggregate(plan, [])["pf"] == "accumulated"
+    assert AblationPlan().pf == "static"  # the default is Eq. (pf) as written
+
+
 def test_aggregate_counts_successes_and_causes():
     plan = AblationPlan(trials=2, tasks=("valve",), conditions=("full",))
     results = [{"task": "valve", "condition": "full", "success": True, "outcome": "success",
