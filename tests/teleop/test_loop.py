@@ -126,3 +126,18 @@ def test_a_failed_autonomous_grasp_opens_the_claw_for_the_operator(monkeypatch):
     after = [fraction for t, fraction in gripper if t >= calls[0]]
     assert after and after[-1] == 1.0  # opened, and not closed again by a stale gesture state
     assert any("autonomous grasp: closed on nothing (stub)" in text for _, text in result.events)
+
+
+def test_the_accumulated_field_rescues_a_depth_misjudgement_the_static_one_does_not():
+    # seed 8: the person misjudges the valve's depth by 5.2 cm
+    static, accumulated = (run_trial(TrialSpec(task="valve", condition="full", seed=8,
+                                               duration_s=20.0, map_source="truth", pf=pf))
+                           for pf in ("static", "accumulated"))
+    assert static.outcome == "missed_grasp" and accumulated.outcome == "success"
+    close_s = next(t for t, text in accumulated.events if text == "gesture event: gripper_close")
+    cycle = next(c for c in accumulated.log.cycles if c.stamp_s >= close_s - 0.02)
+    body_T_world = np.linalg.inv(accumulated.world_T_body)
+    p_grasp = body_T_world[:3, :3] @ cycle.grasp_world_m + body_T_world[:3, 3]
+    # the tracked reference sits on {G} while the person's command stays centimetres off
+    assert np.linalg.norm(cycle.p_reference_body_m - p_grasp) < 0.015
+    assert np.linalg.norm(cycle.p_operator_body_m - p_grasp) > 0.05
