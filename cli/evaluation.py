@@ -54,13 +54,27 @@ def _csv(value: str, flag: str) -> tuple[str, ...]:
                    "this machine, 'auto' joins a running one).")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Folder for ablation.json, trials.json and ablation.png.")
+@click.option("--from-trials", "trial_files", multiple=True,
+              type=click.Path(exists=True, dir_okay=False, path_type=Path),
+              help="Run nothing: tabulate the trials.json of earlier runs (repeat to merge runs; "
+                   "--map labels the result).")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
-def ablation(trials: int, tasks: str, conditions: str, seed: int, duration_s: float,
-             map_source: str, pf: str, workers: int, ray_address: str | None, out_dir: Path | None,
-             as_json: bool) -> None:
+@click.pass_context
+def ablation(ctx: click.Context, trials: int, tasks: str, conditions: str, seed: int,
+             duration_s: float, map_source: str, pf: str, workers: int, ray_address: str | None,
+             out_dir: Path | None, trial_files: tuple[Path, ...], as_json: bool) -> None:
     """The paper's ablation: success / trials with Wilson 95% intervals and failure causes."""
-    from telekit.eval.ablation import AblationPlan, aggregate, plot_ablation, run_ablation
+    from telekit.eval.ablation import AblationPlan, plan_from_trials, read_trials, run_ablation
 
+    if trial_files:
+        given = [p.opts[0] for p in ctx.command.params
+                 if p.name not in ("trial_files", "out_dir", "as_json", "map_source")
+                 and ctx.get_parameter_source(p.name) == click.core.ParameterSource.COMMANDLINE]
+        if given:
+            raise UserError(f"--from-trials runs nothing; drop {', '.join(given)}")
+        results = read_trials(list(trial_files))
+        _report(plan_from_trials(results, map_source), results, out_dir, as_json)
+        return
     plan = AblationPlan(trials=trials, tasks=_csv(tasks, "--tasks"),
                         conditions=_csv(conditions, "--conditions"), seed=seed,
                         duration_s=duration_s, map_source=map_source, pf=pf)
@@ -75,6 +89,13 @@ def ablation(trials: int, tasks: str, conditions: str, seed: int, duration_s: fl
                           f"({result['sim_time_s']:.0f} s sim, {result['wall_time_s']:.0f} s)")
 
     results = run_ablation(plan, workers=workers, ray_address=ray_address, progress=progress)
+    _report(plan, results, out_dir, as_json)
+
+
+def _report(plan, results: list[dict], out_dir: Path | None, as_json: bool) -> None:
+    """The summary of ``results``: files into ``out_dir``, then JSON or a table."""
+    from telekit.eval.ablation import aggregate, plot_ablation
+
     summary = aggregate(plan, results)
     if out_dir is not None:
         out_dir.mkdir(parents=True, exist_ok=True)

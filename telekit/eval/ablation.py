@@ -6,7 +6,9 @@ run seed and its index, so a run is reproducible from ``--seed`` alone.
 
 from __future__ import annotations
 
+import json
 import math
+from collections import Counter
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -18,7 +20,7 @@ from telekit.eval.trial import CONDITIONS, TrialSpec
 from telekit.sim.tasks import FAILURE_CAUSES
 
 __all__ = ["AblationPlan", "wilson_interval", "plan_trials", "run_trial_summary",
-           "run_ablation", "aggregate", "plot_ablation"]
+           "run_ablation", "aggregate", "plan_from_trials", "read_trials", "plot_ablation"]
 
 
 @dataclass(frozen=True)
@@ -118,18 +120,64 @@ def aggregate(plan: AblationPlan, results: list[dict]) -> dict:
             rows = [r for r in results if r["condition"] == condition and r["task"] == task]
             k = sum(r["success"] for r in rows)
             failures = dict.fromkeys(FAILURE_CAUSES, 0)
+            details = Counter(r.get("detail", r["outcome"]) for r in rows if not r["success"])
             for r in rows:
                 if not r["success"]:
                     failures[r["outcome"]] = failures.get(r["outcome"], 0) + 1
             lo, hi = wilson_interval(k, len(rows))
             table[condition][task] = {"successes": k, "trials": len(rows),
-                                      "ci95": [round(lo, 3), round(hi, 3)], "failures": failures}
+                                      "ci95": [round(lo, 3), round(hi, 3)], "failures": failures,
+                                      "failure_details": dict(details.most_common())}
     wall = [r["wall_time_s"] for r in results]
     sim = [r["sim_time_s"] for r in results]
     return {"conditions": table, "seed": plan.seed, "trials_per_cell": plan.trials,
             "tasks": list(plan.tasks), "map": plan.map_source, "pf": plan.pf,
             "sim_time_s_total": round(sum(sim), 2), "wall_time_s_total": round(sum(wall), 2),
             "real_time_factor": round(sum(sim) / max(sum(wall), 1e-9), 3)}
+
+
+def plan_from_trials(results: list[dict], map_source: str = "live") -> AblationPlan:
+    """The plan that saved trial summaries (``trials.json`` of one or more runs) answer:
+    their tasks and conditions, the largest cell, the first seed and the PF reading (trials
+    saved before the ``pf`` field are the static reading)."""
+    if not results:
+        raise UserError("--from-trials: no trials in the given files")
+    readings = {r.get("pf", "static") for r in results}
+    if len(readings) > 1:
+        raise UserError(f"--from-trials: the trials mix PF readings {sorted(readings)}")
+    conditions = tuple(c for c in CONDITIONS if any(r["condition"] == c for r in results))
+    tasks = tuple(dict.fromkeys(r["task"] for r in results))
+    cells = Counter((r["task"], r["condition"]) for r in results)
+    return AblationPlan(trials=max(cells.values()), tasks=tasks, conditions=conditions,
+                        seed=min(r["seed"] for r in results), map_source=map_source,
+                        pf=readings.pop())
+
+
+_TRIAL_KEYS = frozenset({"task", "condition", "seed", "success", "outcome"})
+
+
+def read_trials(paths: list[Path]) -> list[dict]:
+    """Trial summaries from ``trials.json`` files; a (task, condition, seed) given twice is
+    an error that names both files."""
+    seen: dict[tuple, Path] = {}
+    results = []
+    for path in paths:
+        try:
+            rows = json.loads(Path(path).read_text())
+        except (OSError, ValueError) as error:
+            raise UserError(f"--from-trials {path}: cannot read a trials JSON ({error})") from None
+        if not isinstance(rows, list) or not all(
+                isinstance(r, dict) and _TRIAL_KEYS <= set(r) for r in rows):
+            raise UserError(f"--from-trials {path}: expected a list of trial summaries "
+                            "(the trials.json that --out writes)")
+        for row in rows:
+            key = (row["task"], row["condition"], row["seed"])
+            if key in seen:
+                raise UserError(f"--from-trials: {key[0]} {key[1]} seed {key[2]} is in both "
+                                f"{seen[key]} and {path}")
+            seen[key] = path
+            results.append(row)
+    return results
 
 
 def plot_ablation(summary: dict, out_dir: Path) -> Path:

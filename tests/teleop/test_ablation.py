@@ -10,7 +10,9 @@ from telekit.errors import UserError
 from telekit.eval.ablation import (
     AblationPlan,
     aggregate,
+    plan_from_trials,
     plan_trials,
+    read_trials,
     run_ablation,
     wilson_interval,
 )
@@ -50,6 +52,46 @@ def test_aggregate_counts_successes_and_causes():
     assert cell["successes"] == 1 and cell["trials"] == 2
     assert cell["failures"] == {"contact": 1, "missed_grasp": 0, "timeout": 0}
     assert cell["ci95"] == [round(v, 3) for v in wilson_interval(1, 2)]
+
+
+def _trial(task, condition, seed, outcome="success", detail="turned 90 deg", **extra):
+    return {"task": task, "condition": condition, "seed": seed, "success": outcome == "success",
+            "outcome": outcome, "detail": detail, "sim_time_s": 10.0, "wall_time_s": 20.0,
+            **extra}
+
+
+def test_saved_trials_of_two_runs_merge_into_one_table(tmp_path):
+    first = [_trial("valve", "full", 0), _trial("valve", "full", 1, "missed_grasp",
+                                                  "the claw closed on nothing")]
+    second = [_trial("valve", "teleop", 0, "contact", "arm touched pipe"),
+              _trial("valve", "teleop", 1, "contact", "arm touched pipe")]
+    (tmp_path / "a.json").write_text(json.dumps(first))
+    (tmp_path / "b.json").write_text(json.dumps(second))
+    result = CliRunner().invoke(cli, ["eval", "ablation", "--from-trials", str(tmp_path / "a.json"),
+                                      "--from-trials", str(tmp_path / "b.json"), "--json",
+                                      "--out", str(tmp_path / "out")])
+    assert result.exit_code == 0, result.output
+    summary = json.loads(result.output.strip().splitlines()[-1])
+    assert list(summary["conditions"]) == ["teleop", "full"]  # the paper's order
+    assert summary["conditions"]["teleop"]["valve"]["failure_details"] == {"arm touched pipe": 2}
+    assert summary["conditions"]["full"]["valve"]["successes"] == 1
+    assert summary["pf"] == "static" and summary["trials_per_cell"] == 2
+    assert len(json.loads((tmp_path / "out" / "trials.json").read_text())) == 4
+
+
+def test_saved_trials_mistakes_are_clear_errors(tmp_path):
+    rows = [_trial("valve", "full", 0)]
+    (tmp_path / "a.json").write_text(json.dumps(rows))
+    (tmp_path / "bad.json").write_text('{"not": "a list"}')
+    with pytest.raises(UserError, match="seed 0 is in both"):
+        read_trials([tmp_path / "a.json", tmp_path / "a.json"])
+    with pytest.raises(UserError, match="bad.json: expected a list"):
+        read_trials([tmp_path / "bad.json"])
+    with pytest.raises(UserError, match="mix PF readings"):
+        plan_from_trials(rows + [_trial("valve", "full", 1, pf="accumulated")])
+    result = CliRunner().invoke(cli, ["eval", "ablation", "--from-trials", str(tmp_path / "a.json"),
+                                      "--trials", "3"])
+    assert result.exit_code != 0 and "drop --trials" in result.output
 
 
 @pytest.mark.sim
