@@ -158,4 +158,37 @@ def tracking(duration_s: float, seed: int, plot_path: Path | None, as_json: bool
                f"z {p['z']:.1f})")
 
 
-COMMANDS = [("eval", ablation), ("eval", tracking)]
+@click.command("session")
+@click.argument("folder", type=click.Path(exists=True, file_okay=False, path_type=Path))
+@click.option("--plot", "plot_path", type=click.Path(dir_okay=False, path_type=Path),
+              default=None, help="PNG: command, assisted reference and gripper tip relative to "
+                                 "{G}, and their distances to {G} over time.")
+@click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
+def session(folder: Path, plot_path: Path | None, as_json: bool) -> None:
+    """A recorded session (telekit teleop --sim --record FOLDER) seen from the grasp frame."""
+    from telekit.eval.session import plot_session, read_session
+
+    approach = read_session(folder)
+    summary = approach.summary()
+    if plot_path is not None:
+        recorded = json.loads((folder / "summary.json").read_text()) \
+            if (folder / "summary.json").is_file() else {}
+        title = " / ".join(str(recorded[k]) for k in ("task", "condition", "pf", "outcome")
+                           if k in recorded)
+        summary["plot"] = str(plot_session(approach, plot_path, title))
+    if as_json:
+        click.echo(json.dumps(summary))
+        return
+    console = Console()
+    console.print(f"{folder}: {{G}} from {summary['grasp_frame_from_s']} s, "
+                  f"{summary['assist_region_s']} s with the command within d_a")
+    close = summary["at_first_close"]
+    if close is not None:
+        console.print(f"  first close at {close['t_s']} s: command {close['operator_m']} m, "
+                      f"reference {close['reference_m']} m, tip {close['tool_m']} m from {{G}}")
+    console.print(f"  closest tip approach {summary['tool_min_distance_m']} m")
+    if plot_path is not None:
+        console.print(f"  plot: {summary['plot']}")
+
+
+COMMANDS = [("eval", ablation), ("eval", tracking), ("eval", session)]

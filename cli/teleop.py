@@ -129,7 +129,7 @@ def teleop(use_sim: bool, use_spot: bool, hostname: str | None, dry_run: bool, s
                        on_perception=None if recorder is None else recorder.on_perception)
     summary = result.summary()
     if recorder is not None:
-        recorder.finish(result.log, summary)
+        recorder.finish(result.log, summary, result.world_T_body)
     if as_json:
         click.echo(json.dumps(summary))
         return

@@ -8,6 +8,7 @@ Layout::
                          (empty cells where a value does not exist, e.g. no {G} yet)
     DIR/events.json      [[t_s, "what happened"], ...] (gestures, grounding states, holds)
     DIR/summary.json     the --json summary of the session
+    DIR/body_pose.json   {"world_T_body": 4×4}: the robot body's pose (fixed in simulation)
     DIR/maps/map_<t>.npz distance-field snapshots (DistanceGrid.save_npz keys) every map_period_s
     DIR/cameras/<name>/  robot camera frames at camera_hz in the RGB-D recording format
 """
@@ -25,7 +26,7 @@ from telekit.geometry.distance_grid import DistanceGrid
 from telekit.io.recording import CameraRecordingWriter
 from telekit.robot.interface import CameraFrame
 
-__all__ = ["SessionRecorder", "CYCLE_COLUMNS", "read_cycles"]
+__all__ = ["SessionRecorder", "CYCLE_COLUMNS", "read_cycles", "read_body_pose"]
 
 CYCLE_COLUMNS = (
     ["t_s", "mode", "status", "reason"]
@@ -67,7 +68,7 @@ class SessionRecorder:
                                         frame.world_T_camera)
             self._next_camera_s = now_s + self.camera_period_s
 
-    def finish(self, log, summary: dict) -> None:
+    def finish(self, log, summary: dict, world_T_body: np.ndarray) -> None:
         for writer in self._writers.values():
             writer.close()
         with open(self.folder / "cycles.csv", "w", newline="") as handle:
@@ -82,6 +83,8 @@ class SessionRecorder:
         (self.folder / "events.json").write_text(json.dumps(
             [[round(t, 4), text] for t, text in log.events], indent=1) + "\n")
         (self.folder / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        (self.folder / "body_pose.json").write_text(json.dumps(
+            {"world_T_body": np.asarray(world_T_body, dtype=float).round(9).tolist()}) + "\n")
 
 
 def read_cycles(folder: Path) -> dict[str, np.ndarray]:
@@ -99,3 +102,15 @@ def read_cycles(folder: Path) -> dict[str, np.ndarray]:
         else:
             columns[name] = np.array([float(v) if v else np.nan for v in values])
     return columns
+
+
+def read_body_pose(folder: Path) -> np.ndarray:
+    """The 4×4 world_T_body of a recorded session (body_pose.json)."""
+    path = Path(folder) / "body_pose.json"
+    try:
+        pose = np.asarray(json.loads(path.read_text())["world_T_body"], dtype=float)
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise UserError(f"{path}: cannot read the body pose ({exc})") from None
+    if pose.shape != (4, 4) or not np.all(np.isfinite(pose)):
+        raise UserError(f"{path}: world_T_body must be a finite 4×4 matrix")
+    return pose

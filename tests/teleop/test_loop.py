@@ -98,6 +98,16 @@ def test_teleop_cli_valve_completes_headless(tmp_path):
         assert key in summary
     assert (tmp_path / "cycles.csv").is_file() and (tmp_path / "summary.json").is_file()
     assert any((tmp_path / "maps").iterdir())
+    # telekit eval reads the recording back: the approach relative to {G}
+    plot = tmp_path / "approach.png"
+    result = CliRunner().invoke(cli, ["eval", "session", str(tmp_path), "--json",
+                                      "--plot", str(plot)])
+    assert result.exit_code == 0, result.output
+    approach = json.loads(result.output.strip().splitlines()[-1])
+    assert plot.is_file() and approach["cycles_with_grasp_frame"] > 0
+    if summary["outcome"] == "success":  # the claw closed on the rim, at {G}
+        assert approach["at_first_close"]["tool_m"] < 0.05
+        assert approach["tool_min_distance_m"] < 0.05
 
 
 def test_clearance_sweep_with_the_live_map_never_touches_a_cone():
