@@ -8,8 +8,9 @@ Two readings of the equation are implemented:
   to the reference the controller tracks, so that, as the paper describes, "the tracked
   reference is drawn smoothly toward {G} as long as the operator holds the end-effector
   within d_a, producing a stable and progressively tightening approach", in which the gripper
-  tip converges onto {G} while the operator's command remains offset (Fig. 1). The operator's own motion passes
-  through in full at every cycle, and the activation is measured from their command.
+  tip converges onto {G} while the operator's command remains offset (Fig. 1). The operator's
+  own motion passes through in full at every cycle, and the activation is measured from their
+  command.
 
 docs/control.md compares the two; docs/eval.md gives the ablation numbers of each.
 """
