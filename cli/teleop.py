@@ -93,8 +93,10 @@ def _operator_source(spec: str, depth_constant: float | None):
               default=None, help="Folder for the session files (cycles.csv, events.json, "
                                  "summary.json, maps/, cameras/).")
 @click.option("--json", "as_json", is_flag=True, help="Print the session summary as JSON.")
-def teleop(use_sim: bool, use_spot: bool, hostname: str | None, dry_run: bool, synthetic: bool,
-           base_url: str | None, vlm_model: str | None, api_key_env: str, task: str,
+@click.pass_context
+def teleop(ctx: click.Context, use_sim: bool, use_spot: bool, hostname: str | None,
+           dry_run: bool, synthetic: bool, base_url: str | None, vlm_model: str | None,
+           api_key_env: str, task: str,
            operator_spec: str | None, prompt: str | None, no_collision: bool, no_assist: bool,
            pf: str, autonomous: bool, map_source: str, duration_s: float, seed: int,
            depth_constant: float | None, gui: bool, record_dir: Path | None,
@@ -110,9 +112,11 @@ def teleop(use_sim: bool, use_spot: bool, hostname: str | None, dry_run: bool, s
     torch.set_num_threads(1)
     if use_sim == use_spot:
         raise UserError("give exactly one of --sim and --spot")
+    _reject_other_backends_options(ctx, _SIM_ONLY if use_spot else _SPOT_ONLY,
+                                   "--spot" if use_spot else "--sim")
     if use_spot:
         _teleop_spot(hostname, dry_run, synthetic, base_url, vlm_model, api_key_env,
-                     operator_spec or "camera", prompt, duration_s, depth_constant, as_json)
+                     operator_spec or "camera", prompt, duration_s, depth_constant, as_json, pf)
         return
     from telekit.eval.trial import TrialSpec, run_trial
     from telekit.session_record import SessionRecorder
@@ -147,10 +151,25 @@ def teleop(use_sim: bool, use_spot: bool, hostname: str | None, dry_run: bool, s
         console.print(f"  {stamp:6.2f} s  {text}")
 
 
+#: options that only one backend uses (parameter names)
+_SIM_ONLY = ("task", "no_collision", "no_assist", "autonomous", "map_source", "seed", "gui",
+             "record_dir")
+_SPOT_ONLY = ("hostname", "dry_run", "synthetic", "base_url", "vlm_model", "api_key_env")
+
+
+def _reject_other_backends_options(ctx: click.Context, names: tuple[str, ...],
+                                   backend: str) -> None:
+    """A clear error for options given on the command line that ``backend`` does not use."""
+    given = [p.opts[0] for p in ctx.command.params if p.name in names
+             and ctx.get_parameter_source(p.name) == click.core.ParameterSource.COMMANDLINE]
+    if given:
+        raise UserError(f"{', '.join(given)} cannot be used with {backend}")
+
+
 def _teleop_spot(hostname: str | None, dry_run: bool, synthetic: bool, base_url: str | None,
                  vlm_model: str | None, api_key_env: str, operator_spec: str,
                  prompt: str | None, duration_s: float, depth_constant: float | None,
-                 as_json: bool) -> None:
+                 as_json: bool, pf: str) -> None:
     from telekit.robot.safety import SafetyConfig, SafetyMonitor
     from telekit.robot.spot import SpotConfig, SpotRobot, connect_spot
     from telekit.spot_session import run_robot_session
@@ -179,7 +198,8 @@ def _teleop_spot(hostname: str | None, dry_run: bool, synthetic: bool, base_url:
         robot.prepare()
         try:
             log = run_robot_session(robot, safety, frames, duration_s, prompt, grounder,
-                                    advance=robot.transport.sleep_s)
+                                    advance=robot.transport.sleep_s,
+                                    accumulate_pf=pf == "accumulated")
         except KeyboardInterrupt:
             click.echo("interrupted: arm frozen, lease returned", err=True)
             raise SystemExit(130) from None

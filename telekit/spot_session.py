@@ -9,6 +9,7 @@ with operator, map and cycle-time updates (SpotRobot refuses to move when it tri
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable
 
@@ -37,9 +38,11 @@ def run_robot_session(robot: Robot, safety: SafetyMonitor,
                       operator_frames: Callable[[float], OperatorFrame | None],
                       duration_s: float, prompt: str | None = None,
                       grounder: GroundingBackend | None = None,
-                      advance: Callable[[float], None] = time.sleep) -> TeleopLog:
+                      advance: Callable[[float], None] = time.sleep,
+                      accumulate_pf: bool | None = None) -> TeleopLog:
     """Run the loop against a robot; ``advance`` waits on the robot's clock (wall time on a
-    real Spot: ``SpotRobot.transport.sleep_s``). Returns the loop's log."""
+    real Spot: ``SpotRobot.transport.sleep_s``); ``accumulate_pf`` overrides the controller
+    YAML's reading of Eq. (pf) (``assist.accumulate``). Returns the loop's log."""
     body = robot.world_T_body()[:3, 3]
     lower, upper = WORKSPACE_FROM_BODY_M
     mapper = Mapper(MapperConfig(workspace_min_world_m=tuple(body + lower),
@@ -48,8 +51,11 @@ def run_robot_session(robot: Robot, safety: SafetyMonitor,
     if grounder is not None and prompt:
         grounding = GroundingPipeline(grounder, {c: TRACKERS.make("classic", c)
                                                  for c in CAMERA_NAMES})
-    controller = ArmController(load_controller_config(), model=robot.model,
-                               world_T_body=robot.world_T_body())
+    config = load_controller_config()
+    if accumulate_pf is not None:
+        config = dataclasses.replace(config, assist=dataclasses.replace(
+            config.assist, accumulate=accumulate_pf))
+    controller = ArmController(config, model=robot.model, world_T_body=robot.world_T_body())
 
     def on_cycle(record: CycleRecord) -> bool:
         if record.status != "hold" and record.p_operator_body_m is not None:

@@ -25,6 +25,9 @@ def test_teleop_spot_runs_the_loop_on_the_synthetic_robot():
     (["--spot", "--synthetic", "--operator", "virtual"], "--operator virtual"),
     (["--spot", "--synthetic", "--operator", "synthetic", "--prompt", "valve"], "--base-url"),
     (["--task", "valve"], "exactly one of --sim and --spot"),
+    (["--spot", "--synthetic", "--no-collision", "--record", "x"],
+     "--no-collision, --record cannot be used with --spot"),
+    (["--sim", "--dry-run", "--hostname", "h"], "--hostname, --dry-run cannot be used with --sim"),
 ])
 def test_teleop_spot_mistakes_are_clear_errors(args, message):
     result = CliRunner().invoke(cli, ["teleop", *args, "--duration", "1"])
