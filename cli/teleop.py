@@ -116,7 +116,8 @@ def teleop(ctx: click.Context, use_sim: bool, use_spot: bool, hostname: str | No
                                    "--spot" if use_spot else "--sim")
     if use_spot:
         _teleop_spot(hostname, dry_run, synthetic, base_url, vlm_model, api_key_env,
-                     operator_spec or "camera", prompt, duration_s, depth_constant, as_json, pf)
+                     operator_spec or "camera", prompt, duration_s, depth_constant, as_json, pf,
+                     record_dir)
         return
     from telekit.eval.trial import TrialSpec, run_trial
     from telekit.session_record import SessionRecorder
@@ -152,8 +153,7 @@ def teleop(ctx: click.Context, use_sim: bool, use_spot: bool, hostname: str | No
 
 
 #: options that only one backend uses (parameter names)
-_SIM_ONLY = ("task", "no_collision", "no_assist", "autonomous", "map_source", "seed", "gui",
-             "record_dir")
+_SIM_ONLY = ("task", "no_collision", "no_assist", "autonomous", "map_source", "seed", "gui")
 _SPOT_ONLY = ("hostname", "dry_run", "synthetic", "base_url", "vlm_model", "api_key_env")
 
 
@@ -169,9 +169,10 @@ def _reject_other_backends_options(ctx: click.Context, names: tuple[str, ...],
 def _teleop_spot(hostname: str | None, dry_run: bool, synthetic: bool, base_url: str | None,
                  vlm_model: str | None, api_key_env: str, operator_spec: str,
                  prompt: str | None, duration_s: float, depth_constant: float | None,
-                 as_json: bool, pf: str) -> None:
+                 as_json: bool, pf: str, record_dir: Path | None) -> None:
     from telekit.robot.safety import SafetyConfig, SafetyMonitor
     from telekit.robot.spot import SpotConfig, SpotRobot, connect_spot
+    from telekit.session_record import SessionRecorder
     from telekit.spot_session import run_robot_session
 
     grounder = None
@@ -185,6 +186,7 @@ def _teleop_spot(hostname: str | None, dry_run: bool, synthetic: bool, base_url:
     if operator_spec == "virtual":
         raise UserError("--operator virtual needs the simulator's scene: use --sim")
     frames = _operator_source(operator_spec, depth_constant)
+    recorder = SessionRecorder(record_dir) if record_dir is not None else None
     safety = SafetyMonitor(SafetyConfig())
     config = SpotConfig(hostname=hostname, dry_run=dry_run)
     if synthetic:
@@ -199,15 +201,19 @@ def _teleop_spot(hostname: str | None, dry_run: bool, synthetic: bool, base_url:
         try:
             log = run_robot_session(robot, safety, frames, duration_s, prompt, grounder,
                                     advance=robot.transport.sleep_s,
-                                    accumulate_pf=pf == "accumulated")
+                                    accumulate_pf=pf == "accumulated",
+                                    record=None if recorder is None else recorder.on_perception)
         except KeyboardInterrupt:
             click.echo("interrupted: arm frozen, lease returned", err=True)
             raise SystemExit(130) from None
+        world_T_body = robot.world_T_body()
     solve = [c.solve_ms for c in log.cycles if c.status != "hold"] or [0.0]
     summary = {"backend": "spot-synthetic" if synthetic else "spot", "dry_run": dry_run,
                "cycles": len(log.cycles), "holds": log.holds,
                "controller_ms": median_p95(solve),
                "safety": safety.reason, "events": [[round(t, 2), e] for t, e in log.events]}
+    if recorder is not None:
+        recorder.finish(log, summary, world_T_body)
     if as_json:
         click.echo(json.dumps(summary))
     else:

@@ -39,10 +39,12 @@ def run_robot_session(robot: Robot, safety: SafetyMonitor,
                       duration_s: float, prompt: str | None = None,
                       grounder: GroundingBackend | None = None,
                       advance: Callable[[float], None] = time.sleep,
-                      accumulate_pf: bool | None = None) -> TeleopLog:
+                      accumulate_pf: bool | None = None,
+                      record: Callable[[float, dict, object], None] | None = None) -> TeleopLog:
     """Run the loop against a robot; ``advance`` waits on the robot's clock (wall time on a
     real Spot: ``SpotRobot.transport.sleep_s``); ``accumulate_pf`` overrides the controller
-    YAML's reading of Eq. (pf) (``assist.accumulate``). Returns the loop's log."""
+    YAML's reading of Eq. (pf) (``assist.accumulate``); ``record`` receives every perception
+    tick (``SessionRecorder.on_perception``). Returns the loop's log."""
     body = robot.world_T_body()[:3, 3]
     lower, upper = WORKSPACE_FROM_BODY_M
     mapper = Mapper(MapperConfig(workspace_min_world_m=tuple(body + lower),
@@ -66,6 +68,8 @@ def run_robot_session(robot: Robot, safety: SafetyMonitor,
     def on_perception(now_s: float, frames, grid) -> None:
         if grid is not None:
             safety.map_updated(now_s)
+        if record is not None:
+            record(now_s, frames, grid)
 
     loop = TeleopLoop(robot, operator_frames, OperatorTracker(), controller,
                       TeleopConfig(prompt=prompt if grounding is not None else None),

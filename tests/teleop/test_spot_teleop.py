@@ -9,14 +9,19 @@ from telekit.cli.main import cli
 pytestmark = pytest.mark.sim
 
 
-def test_teleop_spot_runs_the_loop_on_the_synthetic_robot():
+def test_teleop_spot_runs_the_loop_on_the_synthetic_robot(tmp_path):
     result = CliRunner().invoke(cli, ["teleop", "--spot", "--synthetic", "--operator", "synthetic",
-                                      "--duration", "1.5", "--dry-run", "--json"])
+                                      "--duration", "1.5", "--dry-run", "--json",
+                                      "--record", str(tmp_path)])
     assert result.exit_code == 0, result.output
     summary = json.loads(result.output.strip().splitlines()[-1])
     assert summary["backend"] == "spot-synthetic" and summary["dry_run"] is True
     assert summary["cycles"] == 75  # 1.5 s at 50 Hz on the robot's clock
     assert summary["safety"] == ""
+    # the session is recorded in the same files as a simulated one
+    for name in ("cycles.csv", "events.json", "summary.json", "body_pose.json"):
+        assert (tmp_path / name).is_file()
+    assert any((tmp_path / "cameras").iterdir())
 
 
 @pytest.mark.parametrize("args, message", [
@@ -25,8 +30,8 @@ def test_teleop_spot_runs_the_loop_on_the_synthetic_robot():
     (["--spot", "--synthetic", "--operator", "virtual"], "--operator virtual"),
     (["--spot", "--synthetic", "--operator", "synthetic", "--prompt", "valve"], "--base-url"),
     (["--task", "valve"], "exactly one of --sim and --spot"),
-    (["--spot", "--synthetic", "--no-collision", "--record", "x"],
-     "--no-collision, --record cannot be used with --spot"),
+    (["--spot", "--synthetic", "--no-collision", "--seed", "3"],
+     "--no-collision, --seed cannot be used with --spot"),
     (["--sim", "--dry-run", "--hostname", "h"], "--hostname, --dry-run cannot be used with --sim"),
 ])
 def test_teleop_spot_mistakes_are_clear_errors(args, message):
