@@ -209,8 +209,9 @@ def plot_ablation(summary: dict, out_dir: Path) -> Path:
         ax.set_ylim(0, 1.05)
         ax.set_title(f"{task}: {int(trials[0])} trials per condition")
         ax.set_ylabel("fraction of trials")
-    axes[0][0].legend(loc="upper left", fontsize=8)
-    fig.tight_layout()
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8)
+    fig.tight_layout(rect=(0, 0.06, 1, 1))  # the legend below the panels, clear of the bars
     out_dir.mkdir(parents=True, exist_ok=True)
     path = out_dir / "ablation.png"
     fig.savefig(path, dpi=100)
