@@ -201,7 +201,7 @@ def _teleop_spot(hostname: str | None, dry_run: bool, synthetic: bool, base_url:
         try:
             log = run_robot_session(robot, safety, frames, duration_s, prompt, grounder,
                                     advance=robot.transport.sleep_s,
-                                    accumulate_pf=pf == "accumulated",
+                                    pf=pf,
                                     record=None if recorder is None else recorder.on_perception)
         except KeyboardInterrupt:
             click.echo("interrupted: arm frozen, lease returned", err=True)

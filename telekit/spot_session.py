@@ -9,7 +9,6 @@ with operator, map and cycle-time updates (SpotRobot refuses to move when it tri
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from collections.abc import Callable
 
@@ -39,12 +38,12 @@ def run_robot_session(robot: Robot, safety: SafetyMonitor,
                       duration_s: float, prompt: str | None = None,
                       grounder: GroundingBackend | None = None,
                       advance: Callable[[float], None] = time.sleep,
-                      accumulate_pf: bool | None = None,
+                      pf: str | None = None,
                       record: Callable[[float, dict, object], None] | None = None) -> TeleopLog:
     """Run the loop against a robot; ``advance`` waits on the robot's clock (wall time on a
-    real Spot: ``SpotRobot.transport.sleep_s``); ``accumulate_pf`` overrides the controller
-    YAML's reading of Eq. (pf) (``assist.accumulate``); ``record`` receives every perception
-    tick (``SessionRecorder.on_perception``). Returns the loop's log."""
+    real Spot: ``SpotRobot.transport.sleep_s``); ``pf`` ("static" / "accumulated") overrides
+    the controller YAML's reading of Eq. (pf) (``assist.accumulate``); ``record`` receives every
+    perception tick (``SessionRecorder.on_perception``). Returns the loop's log."""
     body = robot.world_T_body()[:3, 3]
     lower, upper = WORKSPACE_FROM_BODY_M
     mapper = Mapper(MapperConfig(workspace_min_world_m=tuple(body + lower),
@@ -54,9 +53,8 @@ def run_robot_session(robot: Robot, safety: SafetyMonitor,
         grounding = GroundingPipeline(grounder, {c: TRACKERS.make("classic", c)
                                                  for c in CAMERA_NAMES})
     config = load_controller_config()
-    if accumulate_pf is not None:
-        config = dataclasses.replace(config, assist=dataclasses.replace(
-            config.assist, accumulate=accumulate_pf))
+    if pf is not None:
+        config = config.with_pf_reading(pf)
     controller = ArmController(config, model=robot.model, world_T_body=robot.world_T_body())
 
     def on_cycle(record: CycleRecord) -> bool:

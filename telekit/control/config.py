@@ -17,7 +17,8 @@ from telekit.config_dict import dataclass_from_dict, read_yaml
 __all__ = [
     "MppiConfig", "LimitsConfig", "TrackingCostConfig", "JointLimitCostConfig",
     "SmoothnessCostConfig", "SelfCollisionCostConfig", "WorldCollisionCostConfig",
-    "TerminalCostConfig", "CostsConfig", "AssistConfig", "SafetyConfig", "ControllerConfig",
+    "TerminalCostConfig", "CostsConfig", "PF_READINGS", "AssistConfig", "SafetyConfig",
+    "ControllerConfig",
     "load_controller_config", "DEFAULT_CONFIG_PATH",
 ]
 
@@ -118,6 +119,10 @@ class CostsConfig:
     terminal: TerminalCostConfig = field(default_factory=TerminalCostConfig)
 
 
+#: readings of Eq. (pf): one static blend per cycle, or accumulated on the tracked reference
+PF_READINGS = ("static", "accumulated")
+
+
 @dataclass(frozen=True)
 class AssistConfig:
     """Potential field of the paper's Eq. (pf)."""
@@ -156,6 +161,13 @@ class ControllerConfig:
 
     def replace(self, **changes: Any) -> ControllerConfig:
         return dataclasses.replace(self, **changes)
+
+    def with_pf_reading(self, reading: str) -> ControllerConfig:
+        """This config with Eq. (pf) read as ``reading`` (one of ``PF_READINGS``)."""
+        if reading not in PF_READINGS:
+            raise ValueError(f"unknown pf reading {reading!r}; valid: {', '.join(PF_READINGS)}")
+        return self.replace(assist=dataclasses.replace(
+            self.assist, accumulate=reading == "accumulated"))
 
 
 def load_controller_config(path: str | Path | None = None) -> ControllerConfig:

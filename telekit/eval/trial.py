@@ -34,10 +34,7 @@ from telekit.sim.sim_robot import SimConfig, SimRobot
 from telekit.sim.tasks import TASKS, TaskMonitor
 from telekit.teleop import TeleopConfig, TeleopLog, TeleopLoop
 
-__all__ = ["CONDITIONS", "PF_READINGS", "TrialSpec", "TrialResult", "run_trial"]
-
-#: readings of Eq. (pf): one static blend per cycle, or accumulated on the tracked reference
-PF_READINGS = ("static", "accumulated")
+__all__ = ["CONDITIONS", "TrialSpec", "TrialResult", "run_trial"]
 
 #: condition → (collision costs on, potential field on, autonomous grasp)
 CONDITIONS = {
@@ -194,10 +191,8 @@ def _controller(collision: bool, assist: bool, robot: SimRobot, pf: str) -> ArmC
             costs, self_collision=dataclasses.replace(costs.self_collision, weight=0.0),
             world_collision=dataclasses.replace(costs.world_collision, weight=0.0))
     safety = dataclasses.replace(config.safety, cycle_budget_s=float("inf"))  # deterministic
-    if pf not in PF_READINGS:
-        raise ValueError(f"unknown pf reading {pf!r}; valid: {', '.join(PF_READINGS)}")
-    assist_cfg = dataclasses.replace(config.assist, accumulate=pf == "accumulated",
-                                     k_att=config.assist.k_att if assist else 0.0)
+    config = config.with_pf_reading(pf)
+    assist_cfg = config.assist if assist else dataclasses.replace(config.assist, k_att=0.0)
     config = dataclasses.replace(config, costs=costs, safety=safety, assist=assist_cfg)
     return ArmController(config, model=robot.model, world_T_body=robot.world_T_body())
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from telekit.control.assist import AccumulatedField, potential_field
 from telekit.control.config import AssistConfig
@@ -99,3 +100,18 @@ def test_accumulated_field_without_a_grasp_frame_or_gain_is_the_operators_comman
     np.testing.assert_array_equal(_run(field, commands, np.zeros(3)), commands)
     field = AccumulatedField(AssistConfig())
     np.testing.assert_array_equal(_run(field, commands, None), commands)
+
+
+def test_a_pf_reading_is_applied_to_a_controller_config_by_name():
+    from telekit.control.config import PF_READINGS, ControllerConfig
+
+    assert ControllerConfig().with_pf_reading("accumulated").assist.accumulate
+    assert not ControllerConfig().with_pf_reading("static").assist.accumulate
+    with pytest.raises(ValueError, match="unknown pf reading 'magic'"):
+        ControllerConfig().with_pf_reading("magic")
+    from telekit.cli.evaluation import PF_OPTION  # the CLI offers exactly these readings
+
+    @PF_OPTION
+    def command(pf):  # pragma: no cover - only its option is inspected
+        pass
+    assert tuple(command.__click_params__[0].type.choices) == PF_READINGS
