@@ -26,6 +26,13 @@ PF_OPTION = click.option(
          "cycle to the tracked reference (docs/control.md).")
 
 
+def options_given(ctx: click.Context, names) -> list[str]:
+    """The flags (e.g. ``--trials``) of the parameters in ``names`` that the command line
+    set (defaults do not count)."""
+    return [p.opts[0] for p in ctx.command.params if p.name in names
+            and ctx.get_parameter_source(p.name) == click.core.ParameterSource.COMMANDLINE]
+
+
 def _csv(value: str, flag: str) -> tuple[str, ...]:
     items = tuple(v.strip() for v in value.split(",") if v.strip())
     if not items:
@@ -67,9 +74,8 @@ def ablation(ctx: click.Context, trials: int, tasks: str, conditions: str, seed:
     from telekit.eval.ablation import AblationPlan, plan_from_trials, read_trials, run_ablation
 
     if trial_files:
-        given = [p.opts[0] for p in ctx.command.params
-                 if p.name not in ("trial_files", "out_dir", "as_json", "map_source")
-                 and ctx.get_parameter_source(p.name) == click.core.ParameterSource.COMMANDLINE]
+        given = options_given(ctx, set(ctx.params) - {"trial_files", "out_dir", "as_json",
+                                                       "map_source"})
         if given:
             raise UserError(f"--from-trials runs nothing; drop {', '.join(given)}")
         results = read_trials(list(trial_files))

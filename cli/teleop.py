@@ -8,7 +8,7 @@ from pathlib import Path
 
 import click
 from rich.console import Console
-from telekit.cli.evaluation import PF_OPTION
+from telekit.cli.evaluation import PF_OPTION, options_given
 
 from telekit.errors import UserError
 from telekit.stats import median_p95
@@ -160,8 +160,7 @@ _SPOT_ONLY = ("hostname", "dry_run", "synthetic", "base_url", "vlm_model", "api_
 def _reject_other_backends_options(ctx: click.Context, names: tuple[str, ...],
                                    backend: str) -> None:
     """A clear error for options given on the command line that ``backend`` does not use."""
-    given = [p.opts[0] for p in ctx.command.params if p.name in names
-             and ctx.get_parameter_source(p.name) == click.core.ParameterSource.COMMANDLINE]
+    given = options_given(ctx, names)
     if given:
         raise UserError(f"{', '.join(given)} cannot be used with {backend}")
 
