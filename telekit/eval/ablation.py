@@ -119,11 +119,9 @@ def aggregate(plan: AblationPlan, results: list[dict]) -> dict:
         for task in plan.tasks:
             rows = [r for r in results if r["condition"] == condition and r["task"] == task]
             k = sum(r["success"] for r in rows)
-            failures = dict.fromkeys(FAILURE_CAUSES, 0)
-            details = Counter(r.get("detail", r["outcome"]) for r in rows if not r["success"])
-            for r in rows:
-                if not r["success"]:
-                    failures[r["outcome"]] = failures.get(r["outcome"], 0) + 1
+            failed = [r for r in rows if not r["success"]]
+            failures = dict.fromkeys(FAILURE_CAUSES, 0) | Counter(r["outcome"] for r in failed)
+            details = Counter(r.get("detail", r["outcome"]) for r in failed)
             lo, hi = wilson_interval(k, len(rows))
             table[condition][task] = {"successes": k, "trials": len(rows),
                                       "ci95": [round(lo, 3), round(hi, 3)], "failures": failures,

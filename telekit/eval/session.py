@@ -44,11 +44,8 @@ class SessionApproach:
 
     def summary(self) -> dict:
         """Distances to {G}: at the first closing of the claw, and the tool's closest."""
-        def norm(v: np.ndarray) -> np.ndarray:
-            return np.linalg.norm(v, axis=-1)
-
-        operator, reference, tool = norm(self.operator_m), norm(self.reference_m), \
-            norm(self.tool_m)
+        operator, reference, tool = (np.linalg.norm(v, axis=1) for v in
+                                     (self.operator_m, self.reference_m, self.tool_m))
         closes = [t for t, kind in self.gripper_events if kind == "close"]
         at_close = None
         if closes:
