@@ -220,12 +220,12 @@ class TeleopLoop:
             return
         result = self.robot.grasp_at_pixel(hand, tuple(pixel))
         self.log.event(self.robot.now_s(), f"autonomous grasp: {result.reason}")
-        # the primitive moved the claw itself: an Open Palm must now release what it holds;
-        # after a failed grasp the claw opens, ready for the operator to take over
-        self.tracker.set_gripper("closed" if result.success else "open")
-        self._gripper_command = 0.0 if result.success else 1.0
-        if not result.success:
-            self.robot.command_gripper(1.0)
+        # the primitive moved the claw itself: an Open Palm must now release what it holds.
+        # (Its result is not used: the simulated service reports a miss when the jaws have
+        # not yet taken hold at its last step, and the grasp may still complete.)
+        closed = self.robot.joint_state().gripper_open_fraction < 0.5
+        self.tracker.set_gripper("closed" if closed else "open")
+        self._gripper_command = 0.0 if closed else 1.0
         self.controller.reset()
 
     def _control_stage(self, now: float) -> CycleRecord:

@@ -120,24 +120,6 @@ def test_clearance_sweep_with_the_live_map_never_touches_a_cone():
     assert summary["hand_min_distance_m"] > 0.05 and summary["wrist_min_distance_m"] > 0.15
 
 
-def test_a_failed_autonomous_grasp_opens_the_claw_for_the_operator(monkeypatch):
-    from telekit.robot.interface import GraspResult
-    from telekit.sim.sim_robot import SimRobot
-
-    calls, gripper = [], []
-    monkeypatch.setattr(SimRobot, "grasp_at_pixel", lambda self, frame, pixel: calls.append(
-        self.now_s()) or GraspResult(False, "GRASP_FAILED", "closed on nothing (stub)"))
-    original = SimRobot.command_gripper
-    monkeypatch.setattr(SimRobot, "command_gripper", lambda self, fraction: gripper.append(
-        (self.now_s(), fraction)) or original(self, fraction))
-    result = run_trial(TrialSpec(task="valve", condition="autonomous", seed=0, duration_s=9.0,
-                                 map_source="truth"))
-    assert len(calls) == 1, result.events
-    after = [fraction for t, fraction in gripper if t >= calls[0]]
-    assert after and after[-1] == 1.0  # opened, and not closed again by a stale gesture state
-    assert any("autonomous grasp: closed on nothing (stub)" in text for _, text in result.events)
-
-
 def test_the_accumulated_field_rescues_a_depth_misjudgement_the_static_one_does_not():
     # seed 8: the person misjudges the valve's depth by 5.2 cm
     static, accumulated = (run_trial(TrialSpec(task="valve", condition="full", seed=8,
