@@ -1,4 +1,4 @@
-"""``telekit eval ablation`` and ``telekit eval tracking``."""
+"""``telekit eval ablation / tracking / session`` and ``telekit bench trial``."""
 
 from __future__ import annotations
 
@@ -197,4 +197,48 @@ def session(folder: Path, plot_path: Path | None, as_json: bool) -> None:
         console.print(f"  plot: {summary['plot']}")
 
 
-COMMANDS = [("eval", ablation), ("eval", tracking), ("eval", session)]
+@click.command("trial")
+@click.option("--tasks", default="valve,pick", show_default=True, help="Comma-separated tasks.")
+@click.option("--condition", default="full", show_default=True,
+              help="Condition of the trials (teleop, teleop+C, teleop+PF, full, autonomous).")
+@click.option("--trials", type=click.IntRange(min=1), default=3, show_default=True,
+              help="Trials per task (count), seeds --seed, --seed+1, ...")
+@click.option("--seed", type=int, default=0, show_default=True, help="First trial's seed.")
+@click.option("--duration", "duration_s", type=click.FloatRange(min=1.0), default=40.0,
+              show_default=True, help="Time limit of a trial (simulated s).")
+@click.option("--json", "as_json", is_flag=True, help="Print JSON (times in ms and s).")
+def bench_trial_command(tasks: str, condition: str, trials: int, seed: int, duration_s: float,
+                        as_json: bool) -> None:
+    """Real-time factor of headless trials (simulated s per wall s) and the share of each part
+    of the loop in the wall time, trials run one after the other on one torch thread."""
+    from telekit.eval.bench import bench_trial
+    from telekit.sim.tasks import TASKS
+
+    task_names = _csv(tasks, "--tasks")
+    unknown = [t for t in task_names if t not in TASKS.names()]
+    if unknown:
+        raise UserError(f"--tasks: unknown task {unknown[0]!r}; valid: {', '.join(TASKS.names())}")
+    result = bench_trial(task_names, condition, trials, seed, duration_s)
+    if as_json:
+        click.echo(json.dumps(result))
+        return
+    for task, summary in result["tasks"].items():
+        rtf = summary["real_time_factor"]
+        table = Table(title=f"{task}, {condition}: real-time factor {rtf['median']:.2f} (p95 "
+                            f"{rtf['p95']:.2f}, slowest {rtf['min']:.2f}) over {trials} trial(s), "
+                            f"{summary['sim_time_s']:.1f} s simulated in "
+                            f"{summary['wall_time_s']:.1f} s")
+        for column in ("stage", "share of wall", "calls per sim s", "ms per call (median)",
+                       "ms per call (p95)"):
+            table.add_column(column)
+        for stage, row in summary["stages"].items():
+            call = row.get("call_ms", {})
+            table.add_row(stage, f"{100 * row['share_of_wall']:.1f} %",
+                          f"{row['calls_per_sim_s']:.1f}" if "calls_per_sim_s" in row else "",
+                          f"{call['median']:.2f}" if call else "",
+                          f"{call['p95']:.2f}" if call else "")
+        Console().print(table)
+
+
+COMMANDS = [("eval", ablation), ("eval", tracking), ("eval", session),
+            ("bench", bench_trial_command)]

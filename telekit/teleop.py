@@ -16,7 +16,9 @@ from __future__ import annotations
 
 import dataclasses
 import logging
-from collections.abc import Callable
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -32,7 +34,7 @@ from telekit.operator.tracker import OperatorTracker, TrackResult
 from telekit.robot.interface import CAMERA_NAMES, CameraFrame, Robot
 from telekit.scheduler import Scheduler, StageRate
 
-__all__ = ["TeleopConfig", "TeleopLoop", "CycleRecord", "TeleopLog"]
+__all__ = ["TeleopConfig", "TeleopLoop", "CycleRecord", "TeleopLog", "STAGES"]
 
 LOG = logging.getLogger(__name__)
 
@@ -80,16 +82,39 @@ class CycleRecord:
 
 @dataclass
 class TeleopLog:
-    """Everything the loop observed, in time order."""
+    """Everything the loop observed, in time order.
+
+    ``stage_wall_s`` holds the wall time (s) of every call of each part of the loop, by name
+    (:data:`STAGES`), for ``telekit bench trial``; it does not influence the loop.
+    """
 
     cycles: list[CycleRecord] = field(default_factory=list)
     events: list[tuple[float, str]] = field(default_factory=list)
     holds: dict[str, int] = field(default_factory=dict)
+    stage_wall_s: dict[str, list[float]] = field(default_factory=dict)
 
     def event(self, stamp_s: float, text: str) -> None:
         if not self.events or self.events[-1][1] != text:
             LOG.info("%.2f s: %s", stamp_s, text)
             self.events.append((stamp_s, text))
+
+    @contextmanager
+    def timed(self, stage: str) -> Iterator[None]:
+        """Add the wall time of the ``with`` body to ``stage_wall_s[stage]``."""
+        start = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.stage_wall_s.setdefault(stage, []).append(time.perf_counter() - start)
+
+
+#: the parts of the loop that :attr:`TeleopLog.stage_wall_s` times, in data-flow order:
+#: the operator frame (a camera, a recording or the virtual operator and its rendering), the
+#: operator tracker, the robot's cameras, grounding and mask tracking, map integration and
+#: ESDF publish, the controller's step (MPPI), the task hook after each cycle (e.g. the task
+#: monitor) and the robot's advance (physics in simulation, a sleep on a robot).
+STAGES = ("operator frame", "operator tracking", "robot cameras", "grounding", "mapping",
+          "controller", "cycle hook", "advance")
 
 
 class TeleopLoop:
@@ -141,10 +166,12 @@ class TeleopLoop:
 
     # --------------------------------------------------------------------------- stages
     def _operator_stage(self, now: float) -> None:
-        frame = self._operator_frames(now)
+        with self.log.timed("operator frame"):
+            frame = self._operator_frames(now)
         if frame is None:
             return
-        track = self.tracker.step(frame)
+        with self.log.timed("operator tracking"):
+            track = self.tracker.step(frame)
         self._track = track
         if track.status == "ok":
             self._last_seen_s = now
@@ -172,11 +199,13 @@ class TeleopLoop:
         self.log.event(now, "mode: autonomous (tracking {G})")
 
     def _perception_stage(self, now: float) -> None:
-        frames = {camera: self.robot.capture(camera) for camera in CAMERA_NAMES}
+        with self.log.timed("robot cameras"):
+            frames = {camera: self.robot.capture(camera) for camera in CAMERA_NAMES}
         self._last_hand = frames["hand"]
         masks = None
         if self.grounding is not None:
-            status = self.grounding.update(frames, now)
+            with self.log.timed("grounding"):
+                status = self.grounding.update(frames, now)
             if self._grounding_status is None or status.state != self._grounding_status.state:
                 self.log.event(now, f"grounding: {status.state.value} ({status.reason})")
             self._grounding_status = status
@@ -184,10 +213,11 @@ class TeleopLoop:
                      if m.mask is not None and m.stamp_s == frames[name].stamp_s}
         grid = None
         if self.mapper is not None:
-            self.mapper.integrate(list(frames.values()), masks)
-            if self.grounding is not None and not masks:
-                self.mapper.release_target()
-            grid = self.mapper.publish()
+            with self.log.timed("mapping"):
+                self.mapper.integrate(list(frames.values()), masks)
+                if self.grounding is not None and not masks:
+                    self.mapper.release_target()
+                grid = self.mapper.publish()
         elif self._fixed_field is not None:  # a known static map: republished as fresh
             grid = dataclasses.replace(self._fixed_field, stamp_s=now,
                                        version=self._fixed_field.version + 1)
@@ -243,7 +273,8 @@ class TeleopLoop:
                              else "operator lost")
         else:
             self._hold_q = self._hold_reason = None
-            out = self.controller.step(joint_state, now)
+            with self.log.timed("controller"):
+                out = self.controller.step(joint_state, now)
             if out.status != "ok":
                 kind = "solve over budget" if out.status == "overrun" else out.reason
                 self.log.holds[f"{out.status}: {kind}"] = \
@@ -301,11 +332,14 @@ class TeleopLoop:
                 else:
                     record = self._control_stage(now)
                     self.log.cycles.append(record)
-                    stop = self._on_cycle is not None and self._on_cycle(record)
+                    if self._on_cycle is not None:
+                        with self.log.timed("cycle hook"):
+                            stop = self._on_cycle(record)
             if stop:
                 break
             tick += 1
             target = start + tick * dt
             if target > self.robot.now_s():
-                self._advance(target - self.robot.now_s())
+                with self.log.timed("advance"):
+                    self._advance(target - self.robot.now_s())
         return self.log

@@ -1,0 +1,67 @@
+"""``telekit bench trial``: how fast a headless trial runs, and where its wall time goes.
+
+Runs seeded trials one after the other in this process (one torch thread, as ``telekit
+teleop`` and the ablation's workers do) and reports, per task, the real-time factor
+(simulated seconds per wall second, > 1 is faster than real time: median, p95 and the slowest
+trial) and, per part of the loop (:data:`telekit.teleop.STAGES`), its share of the wall time,
+its calls per simulated second and the wall time of one call (median and p95). What is in no
+stage (the task setup, the loop's own bookkeeping, the autonomous grasp primitive) is
+reported as ``other``. There is no peer to run beside; the reference is real time itself.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import torch
+
+from telekit.errors import UserError
+from telekit.eval.trial import CONDITIONS, TrialSpec, run_trial
+from telekit.stats import median_p95
+from telekit.teleop import STAGES
+
+__all__ = ["bench_trial"]
+
+
+def _task_summary(results) -> dict:
+    sim_s = sum(r.sim_time_s for r in results)
+    wall_s = sum(r.wall_time_s for r in results)
+    stages = {}
+    for stage in STAGES:
+        calls = [t for r in results for t in r.log.stage_wall_s.get(stage, [])]
+        if not calls:
+            continue
+        stages[stage] = {"share_of_wall": round(sum(calls) / wall_s, 4),
+                         "calls_per_sim_s": round(len(calls) / sim_s, 2),
+                         "call_ms": median_p95(np.asarray(calls) * 1e3)}
+    timed = sum(sum(r.log.stage_wall_s.get(stage, [])) for r in results for stage in STAGES)
+    stages["other"] = {"share_of_wall": round((wall_s - timed) / wall_s, 4)}
+    return {
+        "trials": [{"seed": r.spec.seed, "outcome": r.outcome,
+                    "sim_time_s": round(r.sim_time_s, 3), "wall_time_s": round(r.wall_time_s, 3),
+                    "real_time_factor": round(r.sim_time_s / r.wall_time_s, 3)}
+                   for r in results],
+        "real_time_factor": {**median_p95(r.sim_time_s / r.wall_time_s for r in results),
+                             "min": round(min(r.sim_time_s / r.wall_time_s for r in results), 3)},
+        "sim_time_s": round(sim_s, 3), "wall_time_s": round(wall_s, 3),
+        "stages": stages,
+    }
+
+
+def bench_trial(tasks: tuple[str, ...] = ("valve",), condition: str = "full", trials: int = 3,
+                seed: int = 0, duration_s: float = 40.0) -> dict:
+    """Run ``trials`` trials (seeds ``seed`` …) per task; real-time factor and stage times."""
+    if condition not in CONDITIONS:
+        raise UserError(f"--condition {condition!r} is not one of {', '.join(CONDITIONS)}")
+    if trials < 1:
+        raise UserError("--trials must be ≥ 1")
+    torch.set_num_threads(1)
+    summary = {}
+    for task in tasks:
+        results = [run_trial(TrialSpec(task=task, condition=condition, seed=seed + k,
+                                       duration_s=duration_s)) for k in range(trials)]
+        summary[task] = _task_summary(results)
+    return {"tasks": summary, "condition": condition, "seed": seed, "duration_s": duration_s,
+            "torch_threads": torch.get_num_threads(), "cpu_count": os.cpu_count(),
+            "load_average_1min": round(os.getloadavg()[0], 2)}

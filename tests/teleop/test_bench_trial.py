@@ -1,0 +1,58 @@
+"""``telekit bench trial``: the real-time factor and the loop's stage times of headless trials."""
+
+import json
+
+import pytest
+from click.testing import CliRunner
+from telekit.cli.main import cli
+
+from telekit.teleop import STAGES, TeleopLog
+
+
+def test_timed_adds_one_sample_per_call_even_when_the_body_raises():
+    log = TeleopLog()
+    with log.timed("controller"):
+        pass
+    with pytest.raises(ValueError), log.timed("controller"):
+        raise ValueError
+    assert len(log.stage_wall_s["controller"]) == 2
+    assert all(t >= 0 for t in log.stage_wall_s["controller"])
+
+
+@pytest.mark.sim
+def test_bench_trial_reports_every_stage_at_its_rate():
+    result = CliRunner().invoke(cli, ["bench", "trial", "--tasks", "valve", "--trials", "1",
+                                      "--duration", "1.5", "--json"])
+    assert result.exit_code == 0, result.output
+    summary = json.loads(result.output.splitlines()[-1])
+    valve = summary["tasks"]["valve"]
+    assert summary["torch_threads"] == 1 and summary["condition"] == "full"
+    assert [t["seed"] for t in valve["trials"]] == [0]
+    assert valve["trials"][0]["outcome"] == "timeout"  # 1.5 s is too short to turn the valve
+    rtf = valve["real_time_factor"]
+    assert 0 < rtf["min"] <= rtf["median"] <= rtf["p95"]
+    stages = valve["stages"]
+    # every stage of the loop ran (grounding: the prompt is requested at the start)
+    assert set(stages) == set(STAGES) | {"other"}
+    # the scheduler's rates, per simulated second (75 control cycles, 45 operator frames and
+    # 3 perception ticks in 1.5 s)
+    assert stages["controller"]["calls_per_sim_s"] == pytest.approx(50.0, abs=1.0)
+    assert stages["operator frame"]["calls_per_sim_s"] == pytest.approx(30.0, abs=1.0)
+    assert stages["robot cameras"]["calls_per_sim_s"] == pytest.approx(2.0, abs=0.1)
+    shares = [row["share_of_wall"] for row in stages.values()]
+    assert sum(shares) == pytest.approx(1.0, abs=1e-3)
+    assert all(0.0 <= share <= 1.0 for share in shares)
+    for stage in STAGES:
+        call = stages[stage]["call_ms"]
+        assert 0.0 <= call["median"] <= call["p95"]
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--tasks", "valve,drill"], "--tasks: unknown task 'drill'"),
+    (["--condition", "fast"], "--condition 'fast' is not one of"),
+])
+def test_bench_trial_refuses_unknown_names(args, message):
+    result = CliRunner().invoke(cli, ["bench", "trial", *args])
+    assert result.exit_code == 1
+    assert message in result.output
+    assert "Traceback" not in result.output
