@@ -57,7 +57,7 @@ class ArmRollout:
 
     Attributes:
         d_action: 6 (one acceleration per arm joint).
-        terms: the cost terms by config block name.
+        terms: the cost terms by config block name (a collision term with weight 0 is left out).
     """
 
     d_action = 6
@@ -83,6 +83,11 @@ class ArmRollout:
                                                   dtype),
             "terminal": TerminalCost(costs.terminal),
         }
+        # an ablated collision term (weight 0, e.g. ``telekit eval ablation``'s teleop) adds
+        # exactly 0 to every cost, so it is not evaluated at all
+        for name in ("self_collision", "world_collision"):
+            if getattr(costs, name).weight == 0.0:
+                del self.terms[name]
         self.gripper_lower_rad = model.tree.joint(GRIPPER_JOINT).lower
         self.goal: RolloutGoal | None = None
 
