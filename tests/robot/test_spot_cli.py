@@ -26,7 +26,7 @@ def test_synthetic_check_streams_state_and_images():
                                       "--rate-hz", "2", "--camera", "hand"])
     assert result.exit_code == 0, result.output
     assert "synthetic Spot" in result.output
-    assert result.output.count("hand       640x480") == 2
+    assert result.output.count("hand       320x240") == 2
     assert "power on and stand" in result.output
 
 
