@@ -212,13 +212,8 @@ def bench_trial_command(tasks: str, condition: str, trials: int, seed: int, dura
     """Real-time factor of headless trials (simulated s per wall s) and the share of each part
     of the loop in the wall time, trials run one after the other on one torch thread."""
     from telekit.eval.bench import bench_trial
-    from telekit.sim.tasks import TASKS
 
-    task_names = _csv(tasks, "--tasks")
-    unknown = [t for t in task_names if t not in TASKS.names()]
-    if unknown:
-        raise UserError(f"--tasks: unknown task {unknown[0]!r}; valid: {', '.join(TASKS.names())}")
-    result = bench_trial(task_names, condition, trials, seed, duration_s)
+    result = bench_trial(_csv(tasks, "--tasks"), condition, trials, seed, duration_s)
     if as_json:
         click.echo(json.dumps(result))
         return

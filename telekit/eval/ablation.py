@@ -16,7 +16,7 @@ from multiprocessing import get_context
 from pathlib import Path
 
 from telekit.errors import UserError
-from telekit.eval.trial import CONDITIONS, TrialSpec
+from telekit.eval.trial import CONDITIONS, TrialSpec, check_trial_names
 from telekit.sim.tasks import FAILURE_CAUSES
 
 __all__ = ["AblationPlan", "wilson_interval", "plan_trials", "run_trial_summary",
@@ -47,12 +47,7 @@ def wilson_interval(successes: int, trials: int, z: float = 1.959964) -> tuple[f
 
 def plan_trials(plan: AblationPlan) -> list[TrialSpec]:
     """Trial k of a task uses seed ``plan.seed + k`` in every condition (paired design)."""
-    unknown = [c for c in plan.conditions if c not in CONDITIONS]
-    if unknown:
-        raise UserError(f"--conditions: unknown {unknown}; valid: {', '.join(CONDITIONS)}")
-    bad_tasks = [t for t in plan.tasks if t not in ("valve", "pick")]
-    if bad_tasks:
-        raise UserError(f"--tasks: unknown {bad_tasks}; valid: valve, pick")
+    check_trial_names(plan.tasks, plan.conditions)
     return [TrialSpec(task=task, condition=condition, seed=plan.seed + k,
                       duration_s=plan.duration_s, map_source=plan.map_source, pf=plan.pf)
             for task in plan.tasks for condition in plan.conditions for k in range(plan.trials)]

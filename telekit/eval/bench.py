@@ -17,7 +17,7 @@ import numpy as np
 import torch
 
 from telekit.errors import UserError
-from telekit.eval.trial import CONDITIONS, TrialSpec, run_trial
+from telekit.eval.trial import TrialSpec, check_trial_names, run_trial
 from telekit.stats import median_p95
 from telekit.teleop import STAGES
 
@@ -27,23 +27,23 @@ __all__ = ["bench_trial"]
 def _task_summary(results) -> dict:
     sim_s = sum(r.sim_time_s for r in results)
     wall_s = sum(r.wall_time_s for r in results)
-    stages = {}
+    rtf = [r.sim_time_s / r.wall_time_s for r in results]
+    stages, timed_s = {}, 0.0
     for stage in STAGES:
-        calls = [t for r in results for t in r.log.stage_wall_s.get(stage, [])]
-        if not calls:
+        calls = np.array([t for r in results for t in r.log.stage_wall_s.get(stage, [])])
+        if not calls.size:
             continue
-        stages[stage] = {"share_of_wall": round(sum(calls) / wall_s, 4),
-                         "calls_per_sim_s": round(len(calls) / sim_s, 2),
-                         "call_ms": median_p95(np.asarray(calls) * 1e3)}
-    timed = sum(sum(r.log.stage_wall_s.get(stage, [])) for r in results for stage in STAGES)
-    stages["other"] = {"share_of_wall": round((wall_s - timed) / wall_s, 4)}
+        timed_s += calls.sum()
+        stages[stage] = {"share_of_wall": round(calls.sum() / wall_s, 4),
+                         "calls_per_sim_s": round(calls.size / sim_s, 2),
+                         "call_ms": median_p95(calls * 1e3)}
+    stages["other"] = {"share_of_wall": round((wall_s - timed_s) / wall_s, 4)}
     return {
         "trials": [{"seed": r.spec.seed, "outcome": r.outcome,
                     "sim_time_s": round(r.sim_time_s, 3), "wall_time_s": round(r.wall_time_s, 3),
-                    "real_time_factor": round(r.sim_time_s / r.wall_time_s, 3)}
-                   for r in results],
-        "real_time_factor": {**median_p95(r.sim_time_s / r.wall_time_s for r in results),
-                             "min": round(min(r.sim_time_s / r.wall_time_s for r in results), 3)},
+                    "real_time_factor": round(factor, 3)}
+                   for r, factor in zip(results, rtf, strict=True)],
+        "real_time_factor": {**median_p95(rtf), "min": round(min(rtf), 3)},
         "sim_time_s": round(sim_s, 3), "wall_time_s": round(wall_s, 3),
         "stages": stages,
     }
@@ -52,8 +52,7 @@ def _task_summary(results) -> dict:
 def bench_trial(tasks: tuple[str, ...] = ("valve",), condition: str = "full", trials: int = 3,
                 seed: int = 0, duration_s: float = 40.0) -> dict:
     """Run ``trials`` trials (seeds ``seed`` …) per task; real-time factor and stage times."""
-    if condition not in CONDITIONS:
-        raise UserError(f"--condition {condition!r} is not one of {', '.join(CONDITIONS)}")
+    check_trial_names(tasks, (condition,), "--condition")
     if trials < 1:
         raise UserError("--trials must be ≥ 1")
     torch.set_num_threads(1)

@@ -17,6 +17,7 @@ import numpy as np
 
 from telekit.control.config import load_controller_config
 from telekit.control.controller import ArmController
+from telekit.errors import UserError
 from telekit.eval.virtual_operator import OperatorView, VirtualOperator, VirtualOperatorConfig
 from telekit.geometry.transforms import invert_transform, transform_points
 from telekit.grounding.detection import GROUNDERS
@@ -34,7 +35,7 @@ from telekit.sim.sim_robot import SimConfig, SimRobot
 from telekit.sim.tasks import TASKS, TaskMonitor
 from telekit.teleop import TeleopConfig, TeleopLog, TeleopLoop
 
-__all__ = ["CONDITIONS", "TrialSpec", "TrialResult", "run_trial"]
+__all__ = ["CONDITIONS", "check_trial_names", "TrialSpec", "TrialResult", "run_trial"]
 
 #: condition → (collision costs on, potential field on, autonomous grasp)
 CONDITIONS = {
@@ -44,6 +45,17 @@ CONDITIONS = {
     "full": (True, True, False),
     "autonomous": (True, True, True),
 }
+
+
+def check_trial_names(tasks, conditions, conditions_flag: str = "--conditions") -> None:
+    """Raise a UserError naming the flag for a task or condition that does not exist."""
+    for task in tasks:
+        if task not in TASKS.names():
+            raise UserError(f"--tasks: unknown task {task!r}; valid: {', '.join(TASKS.names())}")
+    for condition in conditions:
+        if condition not in CONDITIONS:
+            raise UserError(f"{conditions_flag} {condition!r} is not one of "
+                            f"{', '.join(CONDITIONS)}")
 
 
 @dataclass(frozen=True)
