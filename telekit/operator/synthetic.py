@@ -21,6 +21,7 @@ the hand in front of the wrist; ``depth_noise_std_m`` and ``pixel_noise_px`` add
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -186,27 +187,33 @@ class _Canvas:
 
     def paint(self, u0: float, v0: float, u1: float, v1: float, z0: float, z1: float,
               radius_px: float, color: tuple[int, int, int], overwrite: bool = False) -> None:
-        """A ribbon from (u0, v0, z0) to (u1, v1, z1) (a disc when both ends coincide)."""
+        """A ribbon from (u0, v0, z0) to (u1, v1, z1) (a disc when both ends coincide).
+
+        Called ~90 times per frame, so it keeps to few numpy calls (float32 throughout)."""
         height, width = self.depth.shape
         r = max(radius_px, 0.5)
-        lo_u, hi_u = int(np.floor(min(u0, u1) - r)), int(np.ceil(max(u0, u1) + r))
-        lo_v, hi_v = int(np.floor(min(v0, v1) - r)), int(np.ceil(max(v0, v1) + r))
-        lo_u, lo_v = max(lo_u, 0), max(lo_v, 0)
-        hi_u, hi_v = min(hi_u, width - 1), min(hi_v, height - 1)
+        lo_u = max(math.floor(min(u0, u1) - r), 0)
+        hi_u = min(math.ceil(max(u0, u1) + r), width - 1)
+        lo_v = max(math.floor(min(v0, v1) - r), 0)
+        hi_v = min(math.ceil(max(v0, v1) + r), height - 1)
         if lo_u > hi_u or lo_v > hi_v:
             return
         uu = np.arange(lo_u, hi_u + 1, dtype=np.float32)[None, :] - np.float32(u0)
         vv = np.arange(lo_v, hi_v + 1, dtype=np.float32)[:, None] - np.float32(v0)
         du, dv = np.float32(u1 - u0), np.float32(v1 - v0)
         length_sq = du * du + dv * dv
-        t = np.zeros((1, 1), np.float32) if length_sq < 1e-12 else \
-            np.clip((uu * du + vv * dv) / length_sq, 0.0, 1.0)
-        inside = np.square(uu - t * du) + np.square(vv - t * dv) <= np.float32(r * r)
-        z = np.float32(z0) + t * np.float32(z1 - z0)
-        z = np.broadcast_to(z, inside.shape)
+        if length_sq < 1e-12:  # a disc: t = 0 everywhere
+            inside = np.square(uu) + np.square(vv) <= np.float32(r * r)
+            z = np.float32(z0)
+        else:
+            t = uu * du + vv * dv
+            t /= length_sq
+            np.clip(t, 0.0, 1.0, out=t)
+            inside = np.square(uu - t * du) + np.square(vv - t * dv) <= np.float32(r * r)
+            z = np.float32(z0) + t * np.float32(z1 - z0)
         window = self.depth[lo_v:hi_v + 1, lo_u:hi_u + 1]
         wins = inside if overwrite else inside & (z < window)
-        window[wins] = z[wins]
+        window[wins] = z if z.ndim == 0 else z[wins]
         self.rgb[lo_v:hi_v + 1, lo_u:hi_u + 1][wins] = color
 
 
@@ -250,6 +257,7 @@ class SyntheticOperator:
             2 * pixels, dtype=np.float32) if depth_noise_std_m > 0 else None
         self._pose = _Pose()
         self._truth: SyntheticTruth | None = None
+        self._background_rgb: np.ndarray | None = None
 
     # --- driving the model -------------------------------------------------------------
     def set_body_pose(self, position_world_m: tuple[float, float] = (2.5, 0.0),
@@ -388,10 +396,13 @@ class SyntheticOperator:
 
     def _draw(self, pose_cam, pose_uv, hand_cam, hand_uv) -> _Canvas:
         intr = self.camera.intrinsics
+        if self._background_rgb is None or self._background_rgb.shape[:2] != (intr.height,
+                                                                                intr.width):
+            self._background_rgb = np.empty((intr.height, intr.width, 3), np.uint8)
+            self._background_rgb[:] = _BACKGROUND  # slow (3-byte pattern), so done once
         canvas = _Canvas(depth=np.full((intr.height, intr.width), self.background_depth_m,
                                        np.float32),
-                         rgb=np.empty((intr.height, intr.width, 3), np.uint8))
-        canvas.rgb[:] = _BACKGROUND
+                         rgb=self._background_rgb.copy())
 
         def radius_px(metres: float, z: float) -> float:
             return metres * intr.fx / max(z, 0.1)
