@@ -209,8 +209,9 @@ def session(folder: Path, plot_path: Path | None, as_json: bool) -> None:
 @click.option("--json", "as_json", is_flag=True, help="Print JSON (times in ms and s).")
 def bench_trial_command(tasks: str, condition: str, trials: int, seed: int, duration_s: float,
                         as_json: bool) -> None:
-    """Real-time factor of headless trials (simulated s per wall s) and the share of each part
-    of the loop in the wall time, trials run one after the other on one torch thread."""
+    """Real-time factor of headless trials (simulated s per wall s), CPU s per simulated s,
+    and the share of each part of the loop in the wall time, trials run one after the other
+    on one torch thread."""
     from telekit.eval.bench import bench_trial
 
     result = bench_trial(_csv(tasks, "--tasks"), condition, trials, seed, duration_s)
@@ -222,7 +223,8 @@ def bench_trial_command(tasks: str, condition: str, trials: int, seed: int, dura
         table = Table(title=f"{task}, {condition}: real-time factor {rtf['median']:.2f} (p95 "
                             f"{rtf['p95']:.2f}, slowest {rtf['min']:.2f}) over {trials} trial(s), "
                             f"{summary['sim_time_s']:.1f} s simulated in "
-                            f"{summary['wall_time_s']:.1f} s")
+                            f"{summary['wall_time_s']:.1f} s; "
+                            f"{summary['cpu_s_per_sim_s']:.2f} CPU s per simulated s")
         for column in ("stage", "share of wall", "calls per sim s", "ms per call (median)",
                        "ms per call (p95)"):
             table.add_column(column)

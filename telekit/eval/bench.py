@@ -3,10 +3,12 @@
 Runs seeded trials one after the other in this process (one torch thread, as ``telekit
 teleop`` and the ablation's workers do) and reports, per task, the real-time factor
 (simulated seconds per wall second, > 1 is faster than real time: median, p95 and the slowest
-trial) and, per part of the loop (:data:`telekit.teleop.STAGES`), its share of the wall time,
-its calls per simulated second and the wall time of one call (median and p95). What is in no
-stage (the task setup, the loop's own bookkeeping, the autonomous grasp primitive) is
-reported as ``other``. There is no peer to run beside; the reference is real time itself.
+trial), the process's CPU seconds per simulated second (less sensitive than the wall time to
+other load on the machine; a run in real time on one core needs < 1) and, per part of the
+loop (:data:`telekit.teleop.STAGES`), its share of the wall time, its calls per simulated
+second and the wall time of one call (median and p95). What is in no stage (the task setup,
+the loop's own bookkeeping, the autonomous grasp primitive) is reported as ``other``. There
+is no peer to run beside; the reference is real time itself.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ __all__ = ["bench_trial"]
 def _task_summary(results) -> dict:
     sim_s = sum(r.sim_time_s for r in results)
     wall_s = sum(r.wall_time_s for r in results)
+    cpu_s = sum(r.cpu_time_s for r in results)
     rtf = [r.sim_time_s / r.wall_time_s for r in results]
     stages, timed_s = {}, 0.0
     for stage in STAGES:
@@ -41,10 +44,12 @@ def _task_summary(results) -> dict:
     return {
         "trials": [{"seed": r.spec.seed, "outcome": r.outcome,
                     "sim_time_s": round(r.sim_time_s, 3), "wall_time_s": round(r.wall_time_s, 3),
+                    "cpu_time_s": round(r.cpu_time_s, 3),
                     "real_time_factor": round(factor, 3)}
                    for r, factor in zip(results, rtf, strict=True)],
         "real_time_factor": {**median_p95(rtf), "min": round(min(rtf), 3)},
         "sim_time_s": round(sim_s, 3), "wall_time_s": round(wall_s, 3),
+        "cpu_s_per_sim_s": round(cpu_s / sim_s, 3),
         "stages": stages,
     }
 

@@ -101,6 +101,7 @@ class TrialResult:
     contacts: list[str]
     sim_time_s: float
     wall_time_s: float
+    cpu_time_s: float  #: this process's CPU time (all its threads) for the trial
     grasp_error_m: float | None
     min_clearance_m: float | None
     solve_ms_median: float
@@ -224,7 +225,7 @@ def run_trial(spec: TrialSpec, robot: SimRobot | None = None,
         raise ValueError(f"unknown condition {spec.condition!r}; valid: {sorted(CONDITIONS)}")
     collision, assist, autonomous = CONDITIONS[spec.condition]
     task = TASKS.make(spec.task)
-    wall_start = time.perf_counter()
+    wall_start, cpu_start = time.perf_counter(), time.process_time()
     own_robot = robot is None
     robot = robot or SimRobot(task.scene, SimConfig(jitter_seed=spec.seed if spec.jitter else None,
                                                     noise_seed=spec.seed, gui=gui))
@@ -267,6 +268,7 @@ def run_trial(spec: TrialSpec, robot: SimRobot | None = None,
             spec=spec, success=outcome == "success", outcome=outcome,
             detail=status.detail or "time limit reached", contacts=status.contacts,
             sim_time_s=robot.now_s(), wall_time_s=time.perf_counter() - wall_start,
+            cpu_time_s=time.process_time() - cpu_start,
             grasp_error_m=grasp_error,
             min_clearance_m=None if clearance is None else float(np.min(clearance)),
             solve_ms_median=float(np.median(solve)), solve_ms_p95=float(np.percentile(solve, 95)),

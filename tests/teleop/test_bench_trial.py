@@ -31,6 +31,10 @@ def test_bench_trial_reports_every_stage_at_its_rate():
     assert valve["trials"][0]["outcome"] == "timeout"  # 1.5 s is too short to turn the valve
     rtf = valve["real_time_factor"]
     assert 0 < rtf["min"] <= rtf["median"] <= rtf["p95"]
+    trial = valve["trials"][0]
+    assert trial["cpu_time_s"] > 0
+    assert valve["cpu_s_per_sim_s"] == pytest.approx(trial["cpu_time_s"] / trial["sim_time_s"],
+                                                     rel=0.01)
     stages = valve["stages"]
     # every stage of the loop ran (grounding: the prompt is requested at the start)
     assert set(stages) == set(STAGES) | {"other"}
