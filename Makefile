@@ -8,7 +8,7 @@ PY := $(VENV)/bin/python
 TORCH_SPEC ?= torch==2.13.0
 STAMP := $(VENV)/.telekit-installed
 
-.PHONY: install demo test lint bench clean
+.PHONY: install demo test lint results clean
 
 $(STAMP): pyproject.toml Makefile
 	$(PYTHON) -m venv $(VENV)
@@ -28,6 +28,10 @@ test: $(STAMP)
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check telekit cli tests
+
+# every evaluation output the docs cite, into docs/ (about 2 h on 2 cores; scripts/results.sh)
+results: $(STAMP)
+	TELEKIT=$(VENV)/bin/telekit scripts/results.sh
 
 clean:
 	rm -rf $(VENV) build dist *.egg-info

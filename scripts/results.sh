@@ -1,0 +1,71 @@
+#!/usr/bin/env bash
+# Regenerate every evaluation output that README.md and docs/eval.md cite, in one go.
+#
+#   scripts/results.sh                 # all of it into docs/ (≈ 2 h on 2 cores)
+#   QUICK=1 OUT=/tmp/r scripts/results.sh   # 1 trial per cell: checks the wiring (≈ 15 min)
+#
+# Environment: OUT (default docs), WORKERS (ablation worker processes, default 2),
+# TELEKIT (the CLI, default .venv/bin/telekit), QUICK=1 (every ablation cell 1 trial; refuses
+# OUT=docs). Every trial depends only on its seed, so the numbers are the same on any machine;
+# wall times and the speed bench (bench_trial.json) are the machine's own.
+set -euo pipefail
+
+OUT=${OUT:-docs}
+WORKERS=${WORKERS:-2}
+TELEKIT=${TELEKIT:-.venv/bin/telekit}
+QUICK=${QUICK:-0}
+if [[ "$QUICK" == 1 && "$(realpath -m "$OUT")" == "$(realpath -m docs)" ]]; then
+  echo "QUICK=1 writes 1-trial results: give another OUT than docs" >&2
+  exit 2
+fi
+trials() { if [[ "$QUICK" == 1 ]]; then echo 1; else echo "$1"; fi; }
+mkdir -p "$OUT"
+WORK=$(mktemp -d)
+trap 'rm -rf "$WORK"' EXIT
+log() { echo "[$(date -u +%H:%M:%S)] $*" >&2; }
+
+# ablation NAME TRIALS ARGS...: one `telekit eval ablation` run; NAME.json, NAME_trials.json
+# and NAME.png in OUT (the names docs/eval.md links)
+ablation() {
+  local name=$1 n=$2
+  shift 2
+  log "eval ablation ($name): --trials $(trials "$n") $*"
+  "$TELEKIT" eval ablation --trials "$(trials "$n")" --duration 40 --workers "$WORKERS" \
+    --out "$WORK/$name" "$@" > "$WORK/$name.txt"
+  cp "$WORK/$name/ablation.json" "$OUT/$name.json"
+  cp "$WORK/$name/trials.json" "$OUT/${name}_trials.json"
+  cp "$WORK/$name/ablation.png" "$OUT/$name.png"
+}
+
+# Table I and what docs/eval.md says about it
+ablation ablation 10 --tasks valve,pick
+ablation ablation_full50 50 --tasks valve,pick --conditions full
+ablation ablation_full50_valve_heldout 50 --tasks valve --conditions full --seed 100
+ablation ablation_full10_pick_heldout 10 --tasks pick --conditions full --seed 100
+# the accumulated reading of Eq. (pf)
+ablation ablation_pf_accumulated 10 --tasks valve,pick --conditions teleop+PF,full \
+  --pf accumulated
+ablation ablation_pf_accumulated_valve_full50 50 --tasks valve --conditions full \
+  --pf accumulated
+ablation ablation_pf_accumulated_valve_full50_heldout 50 --tasks valve --conditions full \
+  --pf accumulated --seed 100
+
+log "eval tracking"
+"$TELEKIT" eval tracking --duration 20 --json --plot "$OUT/tracking.png" > "$OUT/tracking.json"
+log "eval clearance (truth and live map)"
+"$TELEKIT" eval clearance --json --threads 1 --plot "$OUT/control_clearance.png" \
+  > "$OUT/clearance_truth.json"
+"$TELEKIT" eval clearance --json --threads 1 --map live > "$OUT/clearance_live.json"
+
+# one approach seen from {G}, both readings of Eq. (pf) (valve, seed 8)
+for pf in static accumulated; do
+  log "teleop --record + eval session (valve seed 8, $pf)"
+  "$TELEKIT" teleop --sim --task valve --seed 8 --duration 20 --pf "$pf" \
+    --record "$WORK/session_$pf" --json > "$WORK/session_$pf.txt"
+  "$TELEKIT" eval session "$WORK/session_$pf" --plot "$OUT/session_valve_seed8_$pf.png" --json \
+    > "$OUT/session_valve_seed8_$pf.json"
+done
+
+log "bench trial (this machine's speed)"
+"$TELEKIT" bench trial --tasks valve,pick --trials "$(trials 3)" --json > "$OUT/bench_trial.json"
+log "done: $OUT"
