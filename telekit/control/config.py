@@ -41,6 +41,8 @@ class MppiConfig:
     max_std_rad_s2: float = 8.0  #: covariance ceiling
     noise_knots: int = 5  #: knots of the smooth noise bank over the horizon
     seed: int = 0  #: seed of the noise bank
+    #: draw a fresh (seeded) noise bank every cycle instead of one for the solver's lifetime
+    resample_noise: bool = False
 
 
 @dataclass(frozen=True)
