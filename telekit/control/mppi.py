@@ -1,7 +1,8 @@
 """MPPI solver (the paper's reactive MPC; cuRobo's MPPI MPC is the reference).
 
 The solver only sees a rollout: ``d_action`` and ``cost(actions (d, N, H)) -> (N,)``. Per
-cycle: perturb the mean plan with a smooth noise bank sampled once, evaluate all particles
+cycle: perturb the mean plan with a smooth noise bank (sampled once, or afresh every cycle
+with ``resample_noise``), evaluate all particles
 at once, softmax-weight them with a temperature, blend the weighted mean into the plan and
 update a diagonal covariance with a floor; warm start by shifting the plan one step.
 """
@@ -50,7 +51,7 @@ def _catmull_rom(values: np.ndarray, horizon: int) -> np.ndarray:
 
 
 class MPPI:
-    """Model Predictive Path Integral control over a fixed noise bank.
+    """Model Predictive Path Integral control over a smooth noise bank.
 
     Particle 0 is the zero action, particle 1 the current mean (no noise); the rest are
     ``mean + std ⊙ bank``. Actions are clamped to ±``action_bound``. The bank is sampled once,
