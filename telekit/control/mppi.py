@@ -2,9 +2,9 @@
 
 The solver only sees a rollout: ``d_action`` and ``cost(actions (d, N, H)) -> (N,)``. Per
 cycle: perturb the mean plan with a smooth noise bank (sampled once, or afresh every cycle
-with ``resample_noise``), evaluate all particles
-at once, softmax-weight them with a temperature, blend the weighted mean into the plan and
-update a diagonal covariance with a floor; warm start by shifting the plan one step.
+with ``resample_noise``), evaluate all particles at once, softmax-weight them with a
+temperature, blend the weighted mean into the plan and update a diagonal covariance with a
+floor; warm start by shifting the plan one step.
 """
 
 from __future__ import annotations
