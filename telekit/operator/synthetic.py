@@ -257,7 +257,10 @@ class SyntheticOperator:
             2 * pixels, dtype=np.float32) if depth_noise_std_m > 0 else None
         self._pose = _Pose()
         self._truth: SyntheticTruth | None = None
-        self._background_rgb: np.ndarray | None = None
+        # the frame's background colour, filled once (a 3-byte pattern is slow to fill)
+        intr = self.camera.intrinsics
+        self._background_rgb = np.empty((intr.height, intr.width, 3), np.uint8)
+        self._background_rgb[:] = _BACKGROUND
 
     # --- driving the model -------------------------------------------------------------
     def set_body_pose(self, position_world_m: tuple[float, float] = (2.5, 0.0),
@@ -396,10 +399,6 @@ class SyntheticOperator:
 
     def _draw(self, pose_cam, pose_uv, hand_cam, hand_uv) -> _Canvas:
         intr = self.camera.intrinsics
-        if self._background_rgb is None or self._background_rgb.shape[:2] != (intr.height,
-                                                                                intr.width):
-            self._background_rgb = np.empty((intr.height, intr.width, 3), np.uint8)
-            self._background_rgb[:] = _BACKGROUND  # slow (3-byte pattern), so done once
         canvas = _Canvas(depth=np.full((intr.height, intr.width), self.background_depth_m,
                                        np.float32),
                          rgb=self._background_rgb.copy())
