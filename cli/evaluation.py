@@ -26,6 +26,24 @@ PF_OPTION = click.option(
          "cycle to the tracked reference (docs/control.md).")
 
 
+#: a controller YAML in place of the shipped one, shared with ``telekit teleop --sim``
+CONTROLLER_CONFIG_OPTION = click.option(
+    "--config", "controller_config", type=click.Path(dir_okay=False), default=None,
+    help="Controller YAML (default: the shipped telekit/config/control.yaml); every trial "
+         "uses it.")
+
+
+def checked_controller_config(path: str | None) -> str | None:
+    """``--config`` as an absolute path, after loading it once here (a bad file is a clear
+    error before any trial starts, not one per worker)."""
+    if path is None:
+        return None
+    from telekit.control.config import load_controller_config
+
+    load_controller_config(path)
+    return str(Path(path).resolve())
+
+
 def options_given(ctx: click.Context, names) -> list[str]:
     """The flags (e.g. ``--trials``) of the parameters in ``names`` that the command line
     set (defaults do not count)."""
@@ -54,6 +72,7 @@ def _csv(value: str, flag: str) -> tuple[str, ...]:
 @click.option("--map", "map_source", type=click.Choice(["live", "truth"]), default="live",
               show_default=True, help="Distance field: live TSDF/ESDF or the scene's truth.")
 @PF_OPTION
+@CONTROLLER_CONFIG_OPTION
 @click.option("--workers", type=click.IntRange(min=1), default=2, show_default=True,
               help="Parallel worker processes (one trial each, one torch thread).")
 @click.option("--ray", "ray_address", default=None,
@@ -68,7 +87,8 @@ def _csv(value: str, flag: str) -> tuple[str, ...]:
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
 @click.pass_context
 def ablation(ctx: click.Context, trials: int, tasks: str, conditions: str, seed: int,
-             duration_s: float, map_source: str, pf: str, workers: int, ray_address: str | None,
+             duration_s: float, map_source: str, pf: str, controller_config: str | None,
+             workers: int, ray_address: str | None,
              out_dir: Path | None, trial_files: tuple[Path, ...], as_json: bool) -> None:
     """The paper's ablation: success / trials with Wilson 95% intervals and failure causes."""
     from telekit.eval.ablation import AblationPlan, plan_from_trials, read_trials, run_ablation
@@ -83,7 +103,8 @@ def ablation(ctx: click.Context, trials: int, tasks: str, conditions: str, seed:
         return
     plan = AblationPlan(trials=trials, tasks=_csv(tasks, "--tasks"),
                         conditions=_csv(conditions, "--conditions"), seed=seed,
-                        duration_s=duration_s, map_source=map_source, pf=pf)
+                        duration_s=duration_s, map_source=map_source, pf=pf,
+                        controller_config=checked_controller_config(controller_config))
     console = Console(stderr=True)
     done = []
 

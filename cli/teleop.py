@@ -8,7 +8,12 @@ from pathlib import Path
 
 import click
 from rich.console import Console
-from telekit.cli.evaluation import PF_OPTION, options_given
+from telekit.cli.evaluation import (
+    CONTROLLER_CONFIG_OPTION,
+    PF_OPTION,
+    checked_controller_config,
+    options_given,
+)
 
 from telekit.errors import UserError
 from telekit.stats import median_p95
@@ -77,6 +82,7 @@ def _operator_source(spec: str, depth_constant: float | None):
                                                    "costs in the controller.")
 @click.option("--no-assist", is_flag=True, help="Ablation: no potential-field assistance.")
 @PF_OPTION
+@CONTROLLER_CONFIG_OPTION
 @click.option("--autonomous", is_flag=True,
               help="The operator hands the grasp to the autonomous mode (two fingers, fist).")
 @click.option("--map", "map_source", type=click.Choice(["live", "truth"]), default="live",
@@ -98,7 +104,8 @@ def teleop(ctx: click.Context, use_sim: bool, use_spot: bool, hostname: str | No
            dry_run: bool, synthetic: bool, base_url: str | None, vlm_model: str | None,
            api_key_env: str, task: str,
            operator_spec: str | None, prompt: str | None, no_collision: bool, no_assist: bool,
-           pf: str, autonomous: bool, map_source: str, duration_s: float, seed: int,
+           pf: str, controller_config: str | None, autonomous: bool, map_source: str,
+           duration_s: float, seed: int,
            depth_constant: float | None, gui: bool, record_dir: Path | None,
            as_json: bool) -> None:
     """Teleoperate the arm: operator → grounding → map → potential field → MPPI → robot.
@@ -117,7 +124,7 @@ def teleop(ctx: click.Context, use_sim: bool, use_spot: bool, hostname: str | No
     if use_spot:
         _teleop_spot(hostname, dry_run, synthetic, base_url, vlm_model, api_key_env,
                      operator_spec or "camera", prompt, duration_s, depth_constant, as_json, pf,
-                     record_dir)
+                     checked_controller_config(controller_config), record_dir)
         return
     from telekit.eval.trial import TrialSpec, run_trial
     from telekit.session_record import SessionRecorder
@@ -128,7 +135,8 @@ def teleop(ctx: click.Context, use_sim: bool, use_spot: bool, hostname: str | No
     frames = None if operator_spec == "virtual" else _operator_source(operator_spec,
                                                                       depth_constant)
     spec = TrialSpec(task=task, condition=condition, seed=seed, duration_s=duration_s,
-                     map_source=map_source, pf=pf)
+                     map_source=map_source, pf=pf,
+                     controller_config=checked_controller_config(controller_config))
     result = run_trial(spec, operator_frames=frames, real_time=frames is not None,
                        prompt=prompt, gui=gui,
                        on_perception=None if recorder is None else recorder.on_perception)
@@ -168,7 +176,8 @@ def _reject_other_backends_options(ctx: click.Context, names: tuple[str, ...],
 def _teleop_spot(hostname: str | None, dry_run: bool, synthetic: bool, base_url: str | None,
                  vlm_model: str | None, api_key_env: str, operator_spec: str,
                  prompt: str | None, duration_s: float, depth_constant: float | None,
-                 as_json: bool, pf: str, record_dir: Path | None) -> None:
+                 as_json: bool, pf: str, controller_config: str | None,
+                 record_dir: Path | None) -> None:
     from telekit.robot.safety import SafetyConfig, SafetyMonitor
     from telekit.robot.spot import SpotConfig, SpotRobot, connect_spot
     from telekit.session_record import SessionRecorder
@@ -200,7 +209,7 @@ def _teleop_spot(hostname: str | None, dry_run: bool, synthetic: bool, base_url:
         try:
             log = run_robot_session(robot, safety, frames, duration_s, prompt, grounder,
                                     advance=robot.transport.sleep_s,
-                                    pf=pf,
+                                    pf=pf, controller_config=controller_config,
                                     record=None if recorder is None else recorder.on_perception)
         except KeyboardInterrupt:
             click.echo("interrupted: arm frozen, lease returned", err=True)

@@ -39,10 +39,12 @@ def run_robot_session(robot: Robot, safety: SafetyMonitor,
                       grounder: GroundingBackend | None = None,
                       advance: Callable[[float], None] = time.sleep,
                       pf: str | None = None,
+                      controller_config: str | None = None,
                       record: Callable[[float, dict, object], None] | None = None) -> TeleopLog:
     """Run the loop against a robot; ``advance`` waits on the robot's clock (wall time on a
     real Spot: ``SpotRobot.transport.sleep_s``); ``pf`` ("static" / "accumulated") overrides
-    the controller YAML's reading of Eq. (pf) (``assist.accumulate``); ``record`` receives every
+    the controller YAML's reading of Eq. (pf) (``assist.accumulate``); ``controller_config`` is
+    that YAML (None: the shipped one); ``record`` receives every
     perception tick (``SessionRecorder.on_perception``). Returns the loop's log."""
     body = robot.world_T_body()[:3, 3]
     lower, upper = WORKSPACE_FROM_BODY_M
@@ -52,7 +54,7 @@ def run_robot_session(robot: Robot, safety: SafetyMonitor,
     if grounder is not None and prompt:
         grounding = GroundingPipeline(grounder, {c: TRACKERS.make("classic", c)
                                                  for c in CAMERA_NAMES})
-    config = load_controller_config()
+    config = load_controller_config(controller_config)
     if pf is not None:
         config = config.with_pf_reading(pf)
     controller = ArmController(config, model=robot.model, world_T_body=robot.world_T_body())

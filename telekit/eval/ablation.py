@@ -32,6 +32,7 @@ class AblationPlan:
     duration_s: float = 60.0
     map_source: str = "live"
     pf: str = "static"
+    controller_config: str | None = None  #: controller YAML (None: the shipped one)
 
 
 def wilson_interval(successes: int, trials: int, z: float = 1.959964) -> tuple[float, float]:
@@ -49,7 +50,8 @@ def plan_trials(plan: AblationPlan) -> list[TrialSpec]:
     """Trial k of a task uses seed ``plan.seed + k`` in every condition (paired design)."""
     check_trial_names(plan.tasks, plan.conditions)
     return [TrialSpec(task=task, condition=condition, seed=plan.seed + k,
-                      duration_s=plan.duration_s, map_source=plan.map_source, pf=plan.pf)
+                      duration_s=plan.duration_s, map_source=plan.map_source, pf=plan.pf,
+                      controller_config=plan.controller_config)
             for task in plan.tasks for condition in plan.conditions for k in range(plan.trials)]
 
 
@@ -125,6 +127,7 @@ def aggregate(plan: AblationPlan, results: list[dict]) -> dict:
     sim = [r["sim_time_s"] for r in results]
     return {"conditions": table, "seed": plan.seed, "trials_per_cell": plan.trials,
             "tasks": list(plan.tasks), "map": plan.map_source, "pf": plan.pf,
+            "controller_config": plan.controller_config,
             "sim_time_s_total": round(sum(sim), 2), "wall_time_s_total": round(sum(wall), 2),
             "real_time_factor": round(sum(sim) / max(sum(wall), 1e-9), 3)}
 
@@ -138,12 +141,16 @@ def plan_from_trials(results: list[dict], map_source: str = "live") -> AblationP
     readings = {r.get("pf", "static") for r in results}
     if len(readings) > 1:
         raise UserError(f"--from-trials: the trials mix PF readings {sorted(readings)}")
+    configs = {r.get("controller_config") for r in results}
+    if len(configs) > 1:
+        raise UserError("--from-trials: the trials mix controller configs "
+                        f"{sorted(str(c) for c in configs)}")
     conditions = tuple(c for c in CONDITIONS if any(r["condition"] == c for r in results))
     tasks = tuple(dict.fromkeys(r["task"] for r in results))
     cells = Counter((r["task"], r["condition"]) for r in results)
     return AblationPlan(trials=max(cells.values()), tasks=tasks, conditions=conditions,
                         seed=min(r["seed"] for r in results), map_source=map_source,
-                        pf=readings.pop())
+                        pf=readings.pop(), controller_config=configs.pop())
 
 
 _TRIAL_KEYS = frozenset({"task", "condition", "seed", "success", "outcome"})

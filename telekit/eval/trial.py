@@ -75,6 +75,8 @@ class TrialSpec:
         pf: the reading of Eq. (pf) in the assisted conditions: "static" (one blend of the
             operator's command per cycle) or "accumulated" (applied every cycle to the tracked
             reference; ``telekit.control.assist``).
+        controller_config: a controller YAML (None: the shipped
+            ``telekit/config/control.yaml``).
     """
 
     task: str = "valve"
@@ -88,6 +90,7 @@ class TrialSpec:
     jitter: bool = True
     smoother: str = "ema"
     pf: str = "static"
+    controller_config: str | None = None
 
 
 @dataclass(frozen=True)
@@ -114,7 +117,7 @@ class TrialResult:
     def summary(self) -> dict:
         return {
             "task": self.spec.task, "condition": self.spec.condition, "seed": self.spec.seed,
-            "pf": self.spec.pf,
+            "pf": self.spec.pf, "controller_config": self.spec.controller_config,
             "success": self.success, "outcome": self.outcome, "detail": self.detail,
             "contacts": self.contacts, "sim_time_s": round(self.sim_time_s, 3),
             "wall_time_s": round(self.wall_time_s, 3),
@@ -196,15 +199,16 @@ def _paced(step: Callable[[float], None]) -> Callable[[float], None]:
     return advance
 
 
-def _controller(collision: bool, assist: bool, robot: SimRobot, pf: str) -> ArmController:
-    config = load_controller_config()
+def _controller(collision: bool, assist: bool, robot: SimRobot, spec: TrialSpec
+                ) -> ArmController:
+    config = load_controller_config(spec.controller_config)
     costs = config.costs
     if not collision:
         costs = dataclasses.replace(
             costs, self_collision=dataclasses.replace(costs.self_collision, weight=0.0),
             world_collision=dataclasses.replace(costs.world_collision, weight=0.0))
     safety = dataclasses.replace(config.safety, cycle_budget_s=float("inf"))  # deterministic
-    config = config.with_pf_reading(pf)
+    config = config.with_pf_reading(spec.pf)
     assist_cfg = config.assist if assist else dataclasses.replace(config.assist, k_att=0.0)
     config = dataclasses.replace(config, costs=costs, safety=safety, assist=assist_cfg)
     return ArmController(config, model=robot.model, world_T_body=robot.world_T_body())
@@ -243,7 +247,7 @@ def run_trial(spec: TrialSpec, robot: SimRobot | None = None,
         else:
             fixed = robot.ground_truth_distance_grid(exclude=(task.target,))
         tracker = OperatorTracker(OperatorConfig(smoother=SmootherConfig(kind=spec.smoother)))
-        loop = TeleopLoop(robot, operator, tracker, _controller(collision, assist, robot, spec.pf),
+        loop = TeleopLoop(robot, operator, tracker, _controller(collision, assist, robot, spec),
                           TeleopConfig(prompt=(prompt or task.prompt) if ground else None),
                           advance=_paced(robot.step) if real_time else robot.step,
                           world_T_tool=lambda: robot.world_T_link("tool"), mapper=mapper,

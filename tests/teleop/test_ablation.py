@@ -89,18 +89,57 @@ def test_saved_trials_mistakes_are_clear_errors(tmp_path):
         read_trials([tmp_path / "bad.json"])
     with pytest.raises(UserError, match="mix PF readings"):
         plan_from_trials(rows + [_trial("valve", "full", 1, pf="accumulated")])
+    with pytest.raises(UserError, match="mix controller configs"):
+        plan_from_trials(rows + [_trial("valve", "full", 1, controller_config="/x/c.yaml")])
     result = CliRunner().invoke(cli, ["eval", "ablation", "--from-trials", str(tmp_path / "a.json"),
                                       "--trials", "3"])
     assert result.exit_code != 0 and "drop --trials" in result.output
 
 
+def test_a_controller_config_reaches_every_trials_controller(tmp_path):
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from telekit.eval.trial import TrialSpec, _controller
+    from telekit.robot.model import load_robot_model
+
+    (tmp_path / "c.yaml").write_text("mppi: {particles: 64}\nassist: {k_att: 0.1}\n")
+    plan = AblationPlan(trials=2, tasks=("pick",), conditions=("full",),
+                        controller_config=str(tmp_path / "c.yaml"))
+    assert {s.controller_config for s in plan_trials(plan)} == {str(tmp_path / "c.yaml")}
+    assert aggregate(plan, [])["controller_config"] == str(tmp_path / "c.yaml")
+    robot = SimpleNamespace(model=load_robot_model(), world_T_body=lambda: np.eye(4))
+    spec = TrialSpec(task="pick", pf="accumulated", controller_config=str(tmp_path / "c.yaml"))
+    controller = _controller(True, True, robot, spec)
+    assert controller.config.mppi.particles == 64
+    assert controller.config.assist.k_att == 0.1 and controller.config.assist.accumulate
+    assert _controller(True, True, robot, TrialSpec()).config.mppi.particles == 400
+
+
+def test_a_bad_controller_config_fails_before_any_trial(tmp_path):
+    (tmp_path / "c.yaml").write_text("mppi: {particle: 64}\n")
+    for args in (["eval", "ablation", "--trials", "1"], ["teleop", "--sim"]):
+        result = CliRunner().invoke(cli, [*args, "--config", str(tmp_path / "c.yaml")])
+        assert result.exit_code == 1
+        assert "c.yaml: unknown key mppi.'particle'" in result.output
+    result = CliRunner().invoke(cli, ["teleop", "--sim", "--config", str(tmp_path / "none.yaml")])
+    assert result.exit_code == 1 and "none.yaml: controller config not found" in result.output
+
+
 @pytest.mark.sim
 def test_reduced_ablation_runs_in_worker_processes(tmp_path):
+    from telekit.control.config import DEFAULT_CONFIG_PATH
+
+    config = tmp_path / "control.yaml"  # a copy of the shipped controller YAML, by --config
+    config.write_text(DEFAULT_CONFIG_PATH.read_text())
     result = CliRunner().invoke(cli, [
         "eval", "ablation", "--trials", "1", "--tasks", "valve", "--conditions", "teleop,full",
-        "--duration", "2", "--map", "truth", "--workers", "2", "--json", "--out", str(tmp_path)])
+        "--duration", "2", "--map", "truth", "--workers", "2", "--config", str(config),
+        "--json", "--out", str(tmp_path)])
     assert result.exit_code == 0, result.output
     summary = json.loads(result.output.strip().splitlines()[-1])
+    assert summary["controller_config"] == str(config.resolve())
     for condition in ("teleop", "full"):
         cell = summary["conditions"][condition]["valve"]
         assert cell["trials"] == 1 and set(cell["failures"]) == {"contact", "missed_grasp",
