@@ -10,7 +10,9 @@ Two readings of the equation are implemented:
   within d_a, producing a stable and progressively tightening approach", in which the gripper
   tip converges onto {G} while the operator's command remains offset (Fig. 1). The operator's
   own motion passes through in full at every cycle, and the activation is measured from their
-  command.
+  command. Its attractor is where the tool point has to be for {G} to sit in the claw's
+  mouth (``assist.grasp_point_tool_m``), reached along the approach axis
+  (``assist.funnel_standoff_m``): see :func:`claw_goal_body_m`.
 
 docs/control.md compares the two; docs/eval.md gives the ablation numbers of each.
 """
@@ -21,7 +23,7 @@ import numpy as np
 
 from telekit.control.config import AssistConfig
 
-__all__ = ["potential_field", "AccumulatedField"]
+__all__ = ["potential_field", "claw_goal_body_m", "AccumulatedField"]
 
 
 def _inside(p_reference_body_m: np.ndarray, p_grasp_body_m: np.ndarray | None,
@@ -45,14 +47,52 @@ def potential_field(p_reference_body_m: np.ndarray, p_grasp_body_m: np.ndarray |
     return p_t.copy()
 
 
+def _tool_axes_body(approach_axis_body: np.ndarray, roll_rad: float
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(x, y, z) of the tool frame in the body frame for x_tool along the approach axis and the
+    claw's roll φ = atan2(y_tool·z_body, z_tool·z_body) of the tracking cost."""
+    x = np.asarray(approach_axis_body, dtype=float)
+    x = x / np.linalg.norm(x)
+    z0 = np.array([0.0, 0.0, 1.0]) - x[2] * x
+    z0 = z0 / np.linalg.norm(z0)
+    y0 = np.cross(z0, x)
+    c, s = np.cos(roll_rad), np.sin(roll_rad)
+    return x, c * y0 + s * z0, c * z0 - s * y0
+
+
+def claw_goal_body_m(p_grasp_body_m: np.ndarray, p_tool_body_m: np.ndarray | None,
+                     roll_rad: float, approach_axis_body: np.ndarray,
+                     config: AssistConfig) -> np.ndarray:
+    """Where the accumulated field draws the tool point (body frame, metres).
+
+    {G} is a point on the target's visible surface. For the claw to close around it, {G} has
+    to lie at ``grasp_point_tool_m`` in the tool frame (x_tool along the approach axis, rolled
+    by φ), i.e. the tool goes to p_in = p_G − R_tool · grasp_point_tool_m. While the tool is
+    off the approach line through p_in by a lateral distance r, the goal stands back along
+    the axis by s = min(funnel_standoff_m, funnel_slope · r), so the open claw comes in
+    along its own axis instead of cutting across the target. Without the tool position (or
+    with ``funnel_standoff_m`` 0) the goal is p_in.
+    """
+    x_tool, y_tool, z_tool = _tool_axes_body(approach_axis_body, roll_rad)
+    g = np.asarray(config.grasp_point_tool_m, dtype=float)
+    p_in = np.asarray(p_grasp_body_m, dtype=float) - (g[0] * x_tool + g[1] * y_tool + g[2] * z_tool)
+    if p_tool_body_m is None or config.funnel_standoff_m <= 0.0:
+        return p_in
+    offset = np.asarray(p_tool_body_m, dtype=float) - p_in
+    lateral_m = float(np.linalg.norm(offset - (offset @ x_tool) * x_tool))
+    return p_in - min(config.funnel_standoff_m, config.funnel_slope * lateral_m) * x_tool
+
+
 class AccumulatedField:
     """Eq. (pf) applied every control cycle to the tracked reference p_t' = p_t + c_t.
 
     The assist offset c (body frame, metres) follows, each cycle,
 
     - inside d_a of {G} (measured from the operator's p_t), claw open:
-      c_t = c_{t-1} + k_att (p_G − (p_t + c_{t-1})), i.e. Eq. (pf) applied to the reference the
-      operator's motion has just moved; held still, p_t' converges onto p_G geometrically;
+      c_t = c_{t-1} + k_att (g_t − (p_t + c_{t-1})), i.e. Eq. (pf) applied to the reference the
+      operator's motion has just moved, with the attractor g_t of :func:`claw_goal_body_m`
+      (p_G itself with the default zero grasp point and no funnel); held still, p_t'
+      converges onto g_t geometrically;
     - claw closed (grasping, holding, turning, carrying): c is held, so the held object is
       not pulled back toward the operator's offset command and the operator's motion moves it
       one to one;
@@ -65,8 +105,12 @@ class AccumulatedField:
     With ``k_att`` 0 the reference is the operator's command exactly.
     """
 
-    def __init__(self, config: AssistConfig | None = None) -> None:
+    def __init__(self, config: AssistConfig | None = None,
+                 approach_axis_body: tuple[float, float, float] = (1.0, 0.0, 0.0),
+                 cycle_s: float = 0.02) -> None:
         self.config = config or AssistConfig()
+        self.approach_axis_body = np.asarray(approach_axis_body, dtype=float)
+        self.cycle_s = cycle_s
         self.offset_body_m = np.zeros(3)
         self._engaged = True
 
@@ -76,8 +120,10 @@ class AccumulatedField:
         self._engaged = True
 
     def step(self, p_reference_body_m: np.ndarray, p_grasp_body_m: np.ndarray | None,
-             claw_open: bool) -> np.ndarray:
-        """One control cycle: returns p_t' for the operator's p_t and {G} (body frame)."""
+             claw_open: bool, body_T_tool: np.ndarray | None = None,
+             roll_rad: float = 0.0) -> np.ndarray:
+        """One control cycle: returns p_t' for the operator's p_t, {G}, the tool's pose and
+        the tracked roll φ (body frame)."""
         k = self.config.k_att
         p_t = np.asarray(p_reference_body_m, dtype=float)
         if not _inside(p_t, p_grasp_body_m, self.config):
@@ -85,7 +131,23 @@ class AccumulatedField:
             self._engaged = True
         elif not claw_open:
             self._engaged = False
-        elif self._engaged:
-            self.offset_body_m = self.offset_body_m + k * (
-                np.asarray(p_grasp_body_m, dtype=float) - p_t - self.offset_body_m)
+        elif self._engaged and self._rolled(body_T_tool, roll_rad):
+            p_tool = None if body_T_tool is None else body_T_tool[:3, 3]
+            goal = claw_goal_body_m(p_grasp_body_m, p_tool, roll_rad,
+                                    self.approach_axis_body, self.config)
+            draw = k * (goal - p_t - self.offset_body_m)
+            step_m = float(np.linalg.norm(draw))
+            limit_m = self.config.max_draw_speed_m_s * self.cycle_s
+            if step_m > limit_m:
+                draw *= limit_m / step_m
+            self.offset_body_m = self.offset_body_m + draw
         return p_t + self.offset_body_m
+
+    def _rolled(self, body_T_tool: np.ndarray | None, roll_rad: float) -> bool:
+        """Is the claw's roll within ``max_roll_error_rad`` of the tracked φ? (True without
+        the tool's pose.) The field draws the claw in only once it is turned for the grasp."""
+        if body_T_tool is None:
+            return True
+        r = body_T_tool[:3, :3]
+        error = np.arctan2(r[2, 1], r[2, 2]) - roll_rad
+        return abs(float(np.angle(np.exp(1j * error)))) <= self.config.max_roll_error_rad

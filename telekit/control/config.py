@@ -136,6 +136,19 @@ class AssistConfig:
     accumulate: bool = False
     #: the claw counts as open (the field may draw it in) above this open fraction
     claw_open_fraction: float = 0.9
+    #: accumulated reading: where {G} should lie in the tool frame when the claw closes
+    #: (x_tool forward along the approach, z_tool toward the finger); 0 = at the tool point
+    grasp_point_tool_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    #: accumulated reading: the most the attractor stands back along the approach axis while
+    #: the claw is off the approach line (0 = straight at the goal), and how fast it slides in
+    funnel_standoff_m: float = 0.0
+    funnel_slope: float = 2.0  #: stand-off per metre of lateral offset
+    #: accumulated reading: the most the field moves the reference per second (m/s; .inf:
+    #: unbounded, k_att of the remaining offset every cycle)
+    max_draw_speed_m_s: float = float("inf")
+    #: accumulated reading: the field draws the claw in only while its roll is within this of
+    #: the tracked φ (rad; .inf: always)
+    max_roll_error_rad: float = float("inf")
 
 
 @dataclass(frozen=True)

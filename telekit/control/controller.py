@@ -98,7 +98,9 @@ class ArmController:
         self._p_reference_body: np.ndarray | None = None
         self._roll_rad = 0.0
         self._p_grasp_world: np.ndarray | None = None
-        self._assist = AccumulatedField(self.config.assist)
+        self._assist = AccumulatedField(self.config.assist,
+                                        self.config.costs.tracking.approach_axis_body,
+                                        self.config.mppi.dt_s)
         self._mode = "shared"
         self._blend_from: np.ndarray | None = None
         self._blend_start_s: float | None = None
@@ -170,7 +172,7 @@ class ArmController:
             return self._hold(f"distance field is {age:.2f} s old (limit "
                               f"{self.config.safety.max_field_age_s:.2f} s)", q, now_s)
         claw_open = joint_state.gripper_open_fraction >= self.config.assist.claw_open_fraction
-        target, reason = self._tracked_reference(now_s, claw_open)
+        target, reason = self._tracked_reference(now_s, claw_open, q)
         if target is None:
             return self._hold(reason, q, now_s)
 
@@ -224,7 +226,7 @@ class ArmController:
         near = np.linalg.norm(p_tool - p_grasp) <= config.approach_radius_m
         return config.approach_activation_m if near else config.activation_m
 
-    def _tracked_reference(self, now_s: float, claw_open: bool
+    def _tracked_reference(self, now_s: float, claw_open: bool, q: np.ndarray
                            ) -> tuple[np.ndarray | None, str]:
         p_grasp = self._p_grasp_body()
         if self._mode == "autonomous":
@@ -234,9 +236,12 @@ class ArmController:
         else:
             if self._p_reference_body is None:
                 return None, "no reference yet"
-            target = self._assist.step(self._p_reference_body, p_grasp, claw_open) \
-                if self.config.assist.accumulate else \
-                potential_field(self._p_reference_body, p_grasp, self.config.assist)
+            if self.config.assist.accumulate:
+                body_T_tool = self.model.body_T_link(q)[self.model.tool_link]
+                target = self._assist.step(self._p_reference_body, p_grasp, claw_open,
+                                           body_T_tool, self._roll_rad)
+            else:
+                target = potential_field(self._p_reference_body, p_grasp, self.config.assist)
         if not (np.all(np.isfinite(target)) and np.isfinite(self._roll_rad)):
             return None, "reference is not finite"
         if self._blend_from is not None:

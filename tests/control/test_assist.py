@@ -115,3 +115,65 @@ def test_a_pf_reading_is_applied_to_a_controller_config_by_name():
     def command(pf):  # pragma: no cover - only its option is inspected
         pass
     assert tuple(command.__click_params__[0].type.choices) == PF_READINGS
+
+
+# -------------------------------------------------- the accumulated field's attractor
+def test_claw_goal_puts_the_grasp_point_into_the_rolled_claws_mouth():
+    from telekit.control.assist import claw_goal_body_m
+
+    p_g, x = np.array([0.8, 0.1, 0.4]), np.array([1.0, 0.0, 0.0])
+    np.testing.assert_array_equal(claw_goal_body_m(p_g, None, 0.7, x, AssistConfig()), p_g)
+    config = AssistConfig(grasp_point_tool_m=(-0.025, 0.0, 0.025))
+    # level claw: {G} 2.5 cm behind the tool point and 2.5 cm above it (toward the finger)
+    np.testing.assert_allclose(claw_goal_body_m(p_g, None, 0.0, x, config),
+                               p_g + [0.025, 0.0, -0.025])
+    # rolled +90° (the finger on the robot's right): the tool point goes to {G}'s left
+    np.testing.assert_allclose(claw_goal_body_m(p_g, None, np.pi / 2, x, config),
+                               p_g + [0.025, 0.025, 0.0], atol=1e-12)
+
+
+def test_claw_goal_stands_back_along_the_approach_axis_until_the_claw_is_lined_up():
+    from telekit.control.assist import claw_goal_body_m
+
+    config = AssistConfig(funnel_standoff_m=0.1, funnel_slope=3.0)
+    p_g, x = np.zeros(3), np.array([1.0, 0.0, 0.0])
+    far_off = claw_goal_body_m(p_g, np.array([-0.3, 0.2, 0.0]), 0.0, x, config)
+    np.testing.assert_allclose(far_off, [-0.1, 0.0, 0.0])  # the whole stand-off, on the line
+    near = claw_goal_body_m(p_g, np.array([-0.05, 0.0, 0.01]), 0.0, x, config)
+    np.testing.assert_allclose(near, [-0.03, 0.0, 0.0])  # 3 × 1 cm of lateral offset
+    on_line = claw_goal_body_m(p_g, np.array([-0.2, 0.0, 0.0]), 0.0, x, config)
+    np.testing.assert_allclose(on_line, p_g)  # lined up: straight in
+
+
+def test_accumulated_field_converges_onto_the_claw_goal():
+    config = AssistConfig(grasp_point_tool_m=(-0.02, 0.0, 0.0), funnel_standoff_m=0.1)
+    field = AccumulatedField(config)
+    p_g = np.array([0.8, 0.0, 0.4])
+    p_t = p_g + [-0.05, 0.02, 0.03]
+    for _ in range(80):  # the tool lined up behind the goal, the command held still
+        body_T_tool = np.eye(4)
+        body_T_tool[:3, 3] = p_g + [-0.1, 0.0, 0.0]
+        out = field.step(p_t, p_g, True, body_T_tool=body_T_tool)
+    np.testing.assert_allclose(out, p_g + [0.02, 0.0, 0.0], atol=1e-6)
+
+
+def test_accumulated_field_draws_no_faster_than_its_speed_limit():
+    config = AssistConfig(max_draw_speed_m_s=0.1)
+    field = AccumulatedField(config, cycle_s=0.02)
+    p_g, p_t = np.zeros(3), np.array([-0.3, 0.0, 0.0])
+    out = _run(field, [p_t] * 200, p_g)
+    steps = np.linalg.norm(np.diff(np.vstack([p_t, out]), axis=0), axis=1)
+    assert steps.max() <= 0.1 * 0.02 + 1e-12
+    np.testing.assert_allclose(steps[:50], 0.002)  # far out: at the limit
+    np.testing.assert_allclose(out[-1], p_g, atol=1e-6)  # near {G}: Eq. (pf)'s geometric tail
+
+
+def test_accumulated_field_waits_for_the_claw_to_be_rolled_for_the_grasp():
+    field = AccumulatedField(AssistConfig(max_roll_error_rad=0.2))
+    p_g, p_t = np.zeros(3), np.array([-0.1, 0.0, 0.0])
+    level = np.eye(4)  # roll 0 while φ = 90° is tracked: not drawn
+    np.testing.assert_array_equal(field.step(p_t, p_g, True, level, np.pi / 2), p_t)
+    rolled = np.eye(4)
+    rolled[:3, :3] = [[1, 0, 0], [0, 0, -1], [0, 1, 0]]  # Rx(90°): φ = 90°
+    np.testing.assert_allclose(field.step(p_t, p_g, True, rolled, np.pi / 2), 0.8 * p_t)
+    np.testing.assert_allclose(field.step(p_t, p_g, True, rolled, -3 * np.pi / 2), 0.64 * p_t)
