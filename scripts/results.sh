@@ -49,6 +49,10 @@ ablation ablation_pf_accumulated_valve_full50 50 --tasks valve --conditions full
   --pf accumulated
 ablation ablation_pf_accumulated_valve_full50_heldout 50 --tasks valve --conditions full \
   --pf accumulated --seed 100
+ablation ablation_pf_accumulated_pick_full50 50 --tasks pick --conditions full \
+  --pf accumulated
+ablation ablation_pf_accumulated_pick_full50_heldout 50 --tasks pick --conditions full \
+  --pf accumulated --seed 100
 
 log "eval tracking"
 "$TELEKIT" eval tracking --duration 20 --json --plot "$OUT/tracking.png" > "$OUT/tracking.json"
