@@ -49,10 +49,12 @@ ablation ablation_pf_accumulated_valve_full50 50 --tasks valve --conditions full
   --pf accumulated
 ablation ablation_pf_accumulated_valve_full50_heldout 50 --tasks valve --conditions full \
   --pf accumulated --seed 100
-ablation ablation_pf_accumulated_pick_full50 50 --tasks pick --conditions full \
-  --pf accumulated
-ablation ablation_pf_accumulated_pick_full50_heldout 50 --tasks pick --conditions full \
-  --pf accumulated --seed 100
+# ... with the claw's mouth drawn onto {G} (telekit/config/control_pf_mouth.yaml)
+MOUTH=(--pf accumulated --config telekit/config/control_pf_mouth.yaml)
+ablation ablation_pf_mouth_pick_full50 50 --tasks pick --conditions full "${MOUTH[@]}"
+ablation ablation_pf_mouth_pick_full50_heldout 50 --tasks pick --conditions full \
+  "${MOUTH[@]}" --seed 100
+ablation ablation_pf_mouth_valve_full50 50 --tasks valve --conditions full "${MOUTH[@]}"
 
 log "eval tracking"
 "$TELEKIT" eval tracking --duration 20 --json --plot "$OUT/tracking.png" > "$OUT/tracking.json"

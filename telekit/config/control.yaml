@@ -51,12 +51,6 @@ assist:                     # Eq. (pf)
   k_att: 0.2
   accumulate: false         # true: Eq. (pf) every cycle on the tracked reference (docs/control.md)
   claw_open_fraction: 0.9   # the field draws the claw in only while it is open
-  # the accumulated reading's attractor and approach (docs/control.md; unused by the static one)
-  grasp_point_tool_m: [-0.035, 0.0, 0.035]  # {G} 3.5 cm inside the tips, 3.5 cm toward the finger
-  funnel_standoff_m: 0.10   # stand back along the approach axis while off the approach line ...
-  funnel_slope: 3.0         # ... by 3 × the lateral offset
-  max_draw_speed_m_s: 0.1   # the field moves the reference at most this fast
-  max_roll_error_rad: 0.2   # and only once the claw is turned for the grasp
 safety:
   cycle_budget_s: 0.02      # over budget: execute the previous plan shifted by one step
   max_field_age_s: 2.0

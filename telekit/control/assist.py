@@ -10,9 +10,11 @@ Two readings of the equation are implemented:
   within d_a, producing a stable and progressively tightening approach", in which the gripper
   tip converges onto {G} while the operator's command remains offset (Fig. 1). The operator's
   own motion passes through in full at every cycle, and the activation is measured from their
-  command. Its attractor is where the tool point has to be for {G} to sit in the claw's
-  mouth (``assist.grasp_point_tool_m``), reached along the approach axis
-  (``assist.funnel_standoff_m``): see :func:`claw_goal_body_m`.
+  command. Its attractor is {G}; optionally (off in the shipped YAML,
+  ``telekit/config/control_pf_mouth.yaml`` sets them) it is where the tool point has to be
+  for {G} to sit in the claw's mouth (``assist.grasp_point_tool_m``), reached along the
+  approach axis (``assist.funnel_standoff_m``; :func:`claw_goal_body_m`), at a capped speed
+  and once the claw is rolled for the grasp.
 
 docs/control.md compares the two; docs/eval.md gives the ablation numbers of each.
 """
@@ -92,7 +94,10 @@ class AccumulatedField:
       c_t = c_{t-1} + k_att (g_t − (p_t + c_{t-1})), i.e. Eq. (pf) applied to the reference the
       operator's motion has just moved, with the attractor g_t of :func:`claw_goal_body_m`
       (p_G itself with the default zero grasp point and no funnel); held still, p_t'
-      converges onto g_t geometrically;
+      converges onto g_t geometrically. The draw k_att (g_t − p_t − c_{t-1}) is capped at
+      ``max_draw_speed_m_s`` × the cycle time, and made only while the claw's roll is within
+      ``max_roll_error_rad`` of the tracked φ (else c is held: the claw is turned for the
+      grasp before it is drawn in);
     - claw closed (grasping, holding, turning, carrying): c is held, so the held object is
       not pulled back toward the operator's offset command and the operator's motion moves it
       one to one;

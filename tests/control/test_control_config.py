@@ -26,3 +26,17 @@ def test_unknown_key_is_named(tmp_path):
 def test_wrong_type_is_named():
     with pytest.raises(UserError, match="mppi.particles"):
         ControllerConfig.from_dict({"mppi": {"particles": "many"}})
+
+
+def test_the_mouth_config_changes_only_the_accumulated_fields_attractor():
+    import dataclasses
+
+    from telekit.control.config import DEFAULT_CONFIG_PATH
+
+    mouth = load_controller_config(DEFAULT_CONFIG_PATH.parent / "control_pf_mouth.yaml")
+    shipped = load_controller_config()
+    keys = {"grasp_point_tool_m", "funnel_standoff_m", "funnel_slope", "max_draw_speed_m_s",
+            "max_roll_error_rad"}
+    assert {k for k, v in dataclasses.asdict(mouth.assist).items()
+            if v != getattr(shipped.assist, k)} == keys
+    assert dataclasses.replace(mouth, assist=shipped.assist) == shipped
