@@ -26,11 +26,11 @@ PF_OPTION = click.option(
          "cycle to the tracked reference (docs/control.md).")
 
 
-#: a controller YAML in place of the shipped one, shared with ``telekit teleop --sim``
+#: a controller YAML in place of the shipped one, shared with ``telekit teleop``
 CONTROLLER_CONFIG_OPTION = click.option(
     "--config", "controller_config", type=click.Path(dir_okay=False), default=None,
-    help="Controller YAML (default: the shipped telekit/config/control.yaml); every trial "
-         "uses it.")
+    help="Controller YAML in place of the shipped telekit/config/control.yaml (any subset of "
+         "its keys, e.g. telekit/config/control_pf_mouth.yaml).")
 
 
 def checked_controller_config(path: str | None) -> str | None:
