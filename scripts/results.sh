@@ -55,6 +55,9 @@ ablation ablation_pf_mouth_pick_full50 50 --tasks pick --conditions full "${MOUT
 ablation ablation_pf_mouth_pick_full50_heldout 50 --tasks pick --conditions full \
   "${MOUTH[@]}" --seed 100
 ablation ablation_pf_mouth_valve_full50 50 --tasks valve --conditions full "${MOUTH[@]}"
+# ... with the grasp point inside the part along the grounding ray (telekit/config/control_pf_ray.yaml)
+ablation ablation_pf_ray_full50 50 --tasks valve,pick --conditions full --pf accumulated \
+  --config telekit/config/control_pf_ray.yaml
 
 log "eval tracking"
 "$TELEKIT" eval tracking --duration 20 --json --plot "$OUT/tracking.png" > "$OUT/tracking.json"

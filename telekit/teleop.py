@@ -226,11 +226,16 @@ class TeleopLoop:
         if self._on_perception is not None:
             self._on_perception(now, frames, grid)
 
-    def _grasp_world(self) -> np.ndarray | None:
+    def _grasp_pose_world(self) -> np.ndarray | None:
+        """``world_T_grasp`` of {G} (z: the grounding camera's ray), or None."""
         status = self._grounding_status
         if status is None or status.grasp_frame is None:
             return None
-        return status.grasp_frame.world_T_grasp[:3, 3].copy()
+        return status.grasp_frame.world_T_grasp.copy()
+
+    def _grasp_world(self) -> np.ndarray | None:
+        pose = self._grasp_pose_world()
+        return None if pose is None else pose[:3, 3]
 
     def _autonomous_handover(self, now: float, p_tool_world: np.ndarray) -> None:
         """Track {G}; once close (or after a timeout), the robot's grasp primitive finishes."""
@@ -260,8 +265,9 @@ class TeleopLoop:
 
     def _control_stage(self, now: float) -> CycleRecord:
         joint_state = self.robot.joint_state()
-        grasp = self._grasp_world()
-        self.controller.set_grasp_frame(grasp)
+        pose = self._grasp_pose_world()
+        grasp = None if pose is None else pose[:3, 3]
+        self.controller.set_grasp_frame(grasp, None if pose is None else pose[:3, 2])
         track = self._track
         operator_present = now - self._last_seen_s <= self.config.operator_timeout_s
         p_operator = None if track is None else track.p_target_body_m

@@ -64,12 +64,16 @@ def _tool_axes_body(approach_axis_body: np.ndarray, roll_rad: float
 
 def claw_goal_body_m(p_grasp_body_m: np.ndarray, p_tool_body_m: np.ndarray | None,
                      roll_rad: float, approach_axis_body: np.ndarray,
-                     config: AssistConfig) -> np.ndarray:
+                     config: AssistConfig, grasp_ray_body: np.ndarray | None = None
+                     ) -> np.ndarray:
     """Where the accumulated field draws the tool point (body frame, metres).
 
-    {G} is a point on the target's visible surface. For the claw to close around it, {G} has
-    to lie at ``grasp_point_tool_m`` in the tool frame (x_tool along the approach axis, rolled
-    by φ), i.e. the tool goes to p_in = p_G − R_tool · grasp_point_tool_m. While the tool is
+    {G} is a point on the target's visible surface. The grasp point p_g lies
+    ``grasp_inset_m`` behind it along ``grasp_ray_body`` ({G}'s z axis, the grounding
+    camera's ray through the surface point), i.e. inside the part; p_g = p_G without a ray.
+    For the claw to close around it, p_g has to lie at ``grasp_point_tool_m`` in the tool
+    frame (x_tool along the approach axis, rolled by φ), i.e. the tool goes to
+    p_in = p_g − R_tool · grasp_point_tool_m. While the tool is
     off the approach line through p_in by a lateral distance r, the goal stands back along
     the axis by s = min(funnel_standoff_m, funnel_slope · r), so the open claw comes in
     along its own axis instead of cutting across the target. Without the tool position (or
@@ -77,7 +81,11 @@ def claw_goal_body_m(p_grasp_body_m: np.ndarray, p_tool_body_m: np.ndarray | Non
     """
     x_tool, y_tool, z_tool = _tool_axes_body(approach_axis_body, roll_rad)
     g = np.asarray(config.grasp_point_tool_m, dtype=float)
-    p_in = np.asarray(p_grasp_body_m, dtype=float) - (g[0] * x_tool + g[1] * y_tool + g[2] * z_tool)
+    p_g = np.asarray(p_grasp_body_m, dtype=float)
+    if grasp_ray_body is not None and config.grasp_inset_m > 0.0:
+        ray = np.asarray(grasp_ray_body, dtype=float)
+        p_g = p_g + config.grasp_inset_m * ray / np.linalg.norm(ray)
+    p_in = p_g - (g[0] * x_tool + g[1] * y_tool + g[2] * z_tool)
     if p_tool_body_m is None or config.funnel_standoff_m <= 0.0:
         return p_in
     offset = np.asarray(p_tool_body_m, dtype=float) - p_in
@@ -126,9 +134,9 @@ class AccumulatedField:
 
     def step(self, p_reference_body_m: np.ndarray, p_grasp_body_m: np.ndarray | None,
              claw_open: bool, body_T_tool: np.ndarray | None = None,
-             roll_rad: float = 0.0) -> np.ndarray:
-        """One control cycle: returns p_t' for the operator's p_t, {G}, the tool's pose and
-        the tracked roll φ (body frame)."""
+             roll_rad: float = 0.0, grasp_ray_body: np.ndarray | None = None) -> np.ndarray:
+        """One control cycle: returns p_t' for the operator's p_t, {G}, the tool's pose, the
+        tracked roll φ and {G}'s z axis (body frame)."""
         k = self.config.k_att
         p_t = np.asarray(p_reference_body_m, dtype=float)
         if not _inside(p_t, p_grasp_body_m, self.config):
@@ -139,7 +147,7 @@ class AccumulatedField:
         elif self._engaged and self._rolled(body_T_tool, roll_rad):
             p_tool = None if body_T_tool is None else body_T_tool[:3, 3]
             goal = claw_goal_body_m(p_grasp_body_m, p_tool, roll_rad,
-                                    self.approach_axis_body, self.config)
+                                    self.approach_axis_body, self.config, grasp_ray_body)
             draw = k * (goal - p_t - self.offset_body_m)
             step_m = float(np.linalg.norm(draw))
             limit_m = self.config.max_draw_speed_m_s * self.cycle_s

@@ -136,8 +136,11 @@ class AssistConfig:
     accumulate: bool = False
     #: the claw counts as open (the field may draw it in) above this open fraction
     claw_open_fraction: float = 0.9
-    #: accumulated reading: where {G} should lie in the tool frame when the claw closes
-    #: (x_tool forward along the approach, z_tool toward the finger); 0 = at the tool point
+    #: accumulated reading: the grasp point lies this far behind {G} along {G}'s z axis (the
+    #: grounding camera's ray through the surface point): inside the part, not on its face
+    grasp_inset_m: float = 0.0
+    #: accumulated reading: where the grasp point should lie in the tool frame when the claw
+    #: closes (x_tool forward along the approach, z_tool toward the finger); 0 = at the tool point
     grasp_point_tool_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     #: accumulated reading: the most the attractor stands back along the approach axis while
     #: the claw is off the approach line (0 = straight at the goal), and how fast it slides in

@@ -98,6 +98,7 @@ class ArmController:
         self._p_reference_body: np.ndarray | None = None
         self._roll_rad = 0.0
         self._p_grasp_world: np.ndarray | None = None
+        self._grasp_ray_world: np.ndarray | None = None
         self._assist = AccumulatedField(self.config.assist,
                                         self.config.costs.tracking.approach_axis_body,
                                         self.config.mppi.dt_s)
@@ -133,10 +134,14 @@ class ArmController:
                                             _vector3(p_target_world_m, "p_target_world_m")),
                            roll_rad)
 
-    def set_grasp_frame(self, p_grasp_world_m: np.ndarray | None) -> None:
-        """Grasp frame {G} position in the world, or None when no target is grounded."""
+    def set_grasp_frame(self, p_grasp_world_m: np.ndarray | None,
+                        ray_world: np.ndarray | None = None) -> None:
+        """Grasp frame {G} position in the world, or None when no target is grounded, and
+        optionally {G}'s z axis (the grounding camera's ray through the point; used by the
+        accumulated field's ``assist.grasp_inset_m``)."""
         self._p_grasp_world = None if p_grasp_world_m is None else \
             _vector3(p_grasp_world_m, "p_grasp_world_m")
+        self._grasp_ray_world = None if ray_world is None else _vector3(ray_world, "ray_world")
 
     def set_mode(self, mode: str) -> None:
         """Switch between ``shared`` and ``autonomous``; the reference blends over
@@ -238,8 +243,10 @@ class ArmController:
                 return None, "no reference yet"
             if self.config.assist.accumulate:
                 body_T_tool = self.model.body_T_link(q)[self.model.tool_link]
+                ray = None if self._grasp_ray_world is None else \
+                    self._world_T_body[:3, :3].T @ self._grasp_ray_world
                 target = self._assist.step(self._p_reference_body, p_grasp, claw_open,
-                                           body_T_tool, self._roll_rad)
+                                           body_T_tool, self._roll_rad, ray)
             else:
                 target = potential_field(self._p_reference_body, p_grasp, self.config.assist)
         if not (np.all(np.isfinite(target)) and np.isfinite(self._roll_rad)):

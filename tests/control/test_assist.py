@@ -177,3 +177,14 @@ def test_accumulated_field_waits_for_the_claw_to_be_rolled_for_the_grasp():
     rolled[:3, :3] = [[1, 0, 0], [0, 0, -1], [0, 1, 0]]  # Rx(90°): φ = 90°
     np.testing.assert_allclose(field.step(p_t, p_g, True, rolled, np.pi / 2), 0.8 * p_t)
     np.testing.assert_allclose(field.step(p_t, p_g, True, rolled, -3 * np.pi / 2), 0.64 * p_t)
+
+
+def test_claw_goal_takes_the_grasp_point_inside_the_part_along_the_grounding_ray():
+    from telekit.control.assist import claw_goal_body_m
+
+    config = AssistConfig(grasp_inset_m=0.02)
+    p_g, x = np.array([0.8, 0.1, 0.4]), np.array([1.0, 0.0, 0.0])
+    ray = np.array([3.0, -4.0, 0.0])  # seen from the left-front: 2 cm along it is (1.2, −1.6)
+    np.testing.assert_allclose(claw_goal_body_m(p_g, None, 0.0, x, config, ray),
+                               p_g + [0.012, -0.016, 0.0])
+    np.testing.assert_array_equal(claw_goal_body_m(p_g, None, 0.0, x, config), p_g)  # no ray

@@ -28,15 +28,17 @@ def test_wrong_type_is_named():
         ControllerConfig.from_dict({"mppi": {"particles": "many"}})
 
 
-def test_the_mouth_config_changes_only_the_accumulated_fields_attractor():
+@pytest.mark.parametrize("name, extra", [("control_pf_mouth.yaml", set()),
+                                         ("control_pf_ray.yaml", {"grasp_inset_m"})])
+def test_the_pf_configs_change_only_the_accumulated_fields_attractor(name, extra):
     import dataclasses
 
     from telekit.control.config import DEFAULT_CONFIG_PATH
 
-    mouth = load_controller_config(DEFAULT_CONFIG_PATH.parent / "control_pf_mouth.yaml")
+    variant = load_controller_config(DEFAULT_CONFIG_PATH.parent / name)
     shipped = load_controller_config()
     keys = {"grasp_point_tool_m", "funnel_standoff_m", "funnel_slope", "max_draw_speed_m_s",
-            "max_roll_error_rad"}
-    assert {k for k, v in dataclasses.asdict(mouth.assist).items()
+            "max_roll_error_rad"} | extra
+    assert {k for k, v in dataclasses.asdict(variant.assist).items()
             if v != getattr(shipped.assist, k)} == keys
-    assert dataclasses.replace(mouth, assist=shipped.assist) == shipped
+    assert dataclasses.replace(variant, assist=shipped.assist) == shipped

@@ -151,6 +151,20 @@ def test_accumulated_potential_field_draws_the_tracked_reference_onto_the_target
                                held + [0.05, 0.0, 0.0])
 
 
+def test_the_accumulated_field_uses_the_grounding_ray_given_with_the_grasp_frame(
+        small_config, free_grid):
+    config = small_config()
+    assist = dataclasses.replace(config.assist, accumulate=True, grasp_inset_m=0.05)
+    controller = ArmController(dataclasses.replace(config, assist=assist))
+    controller.set_distance_field(free_grid())
+    p_g = _tool_body() + [0.0, 0.1, 0.0]
+    controller.set_reference(p_g, 0.0)
+    controller.set_grasp_frame(p_g, ray_world=np.array([0.0, 2.0, 0.0]))  # world = body here
+    open_claw = dataclasses.replace(_state(), gripper_open_fraction=1.0)
+    tracked = [controller.step(open_claw, 0.02 * k).p_reference_body_m for k in range(40)]
+    np.testing.assert_allclose(tracked[-1], p_g + [0.0, 0.05, 0.0], atol=1e-3)
+
+
 @pytest.mark.gpu
 @pytest.mark.skipif(not torch.cuda.is_available(), reason="needs CUDA")
 def test_cuda_matches_cpu(small_config, free_grid):
