@@ -10,11 +10,12 @@ Two readings of the equation are implemented:
   within d_a, producing a stable and progressively tightening approach", in which the gripper
   tip converges onto {G} while the operator's command remains offset (Fig. 1). The operator's
   own motion passes through in full at every cycle, and the activation is measured from their
-  command. Its attractor is {G}; optionally (off in the shipped YAML,
-  ``telekit/config/control_pf_mouth.yaml`` sets them) it is where the tool point has to be
-  for {G} to sit in the claw's mouth (``assist.grasp_point_tool_m``), reached along the
-  approach axis (``assist.funnel_standoff_m``; :func:`claw_goal_body_m`), at a capped speed
-  and once the claw is rolled for the grasp.
+  command. Its attractor is {G}; optionally (off in the shipped YAML;
+  ``telekit/config/control_pf_mouth.yaml`` and ``control_pf_ray.yaml`` set them) it is
+  where the tool point has to be for a grasp point (``assist.grasp_inset_m`` behind {G}
+  along the grounding ray) to sit in the claw's mouth (``assist.grasp_point_tool_m``),
+  reached along the approach axis (``assist.funnel_standoff_m``; :func:`claw_goal_body_m`),
+  at a capped speed and once the claw is rolled for the grasp.
 
 docs/control.md compares the two; docs/eval.md gives the ablation numbers of each.
 """
