@@ -177,7 +177,8 @@ class ArmController:
             return self._hold(f"distance field is {age:.2f} s old (limit "
                               f"{self.config.safety.max_field_age_s:.2f} s)", q, now_s)
         claw_open = joint_state.gripper_open_fraction >= self.config.assist.claw_open_fraction
-        target, reason = self._tracked_reference(now_s, claw_open, q)
+        body_T_tool = self.model.body_T_link(q)[self.model.tool_link]  # once per cycle
+        target, reason = self._tracked_reference(now_s, claw_open, body_T_tool)
         if target is None:
             return self._hold(reason, q, now_s)
 
@@ -188,7 +189,7 @@ class ArmController:
             roll_target_rad=self._roll_rad,
             gripper_rad=joint_state.gripper_open_fraction * self.rollout.gripper_lower_rad,
             world_R_body=t(self._world_T_body[:3, :3]), p_body_world_m=t(self._world_T_body[:3, 3]),
-            field=self._field, world_activation_m=self._world_activation(q))
+            field=self._field, world_activation_m=self._world_activation(body_T_tool[:3, 3]))
         previous_plan = self.mppi.mean.clone()  # last cycle's plan, already shifted
         start = time.perf_counter()
         self.mppi.optimize()
@@ -221,17 +222,16 @@ class ArmController:
             return None
         return transform_points(invert_transform(self._world_T_body), self._p_grasp_world)
 
-    def _world_activation(self, q: np.ndarray) -> float:
+    def _world_activation(self, p_tool_body_m: np.ndarray) -> float:
         """World-collision η: the approach value while the tool is near the grasp frame."""
         config = self.config.costs.world_collision
         p_grasp = self._p_grasp_body()
         if p_grasp is None:
             return config.activation_m
-        p_tool = self.model.body_T_link(q)[self.model.tool_link][:3, 3]
-        near = np.linalg.norm(p_tool - p_grasp) <= config.approach_radius_m
+        near = np.linalg.norm(p_tool_body_m - p_grasp) <= config.approach_radius_m
         return config.approach_activation_m if near else config.activation_m
 
-    def _tracked_reference(self, now_s: float, claw_open: bool, q: np.ndarray
+    def _tracked_reference(self, now_s: float, claw_open: bool, body_T_tool: np.ndarray
                            ) -> tuple[np.ndarray | None, str]:
         p_grasp = self._p_grasp_body()
         if self._mode == "autonomous":
@@ -242,7 +242,6 @@ class ArmController:
             if self._p_reference_body is None:
                 return None, "no reference yet"
             if self.config.assist.accumulate:
-                body_T_tool = self.model.body_T_link(q)[self.model.tool_link]
                 ray = None if self._grasp_ray_world is None else \
                     self._world_T_body[:3, :3].T @ self._grasp_ray_world
                 target = self._assist.step(self._p_reference_body, p_grasp, claw_open,
