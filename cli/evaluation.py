@@ -33,14 +33,32 @@ CONTROLLER_CONFIG_OPTION = click.option(
          "its keys, e.g. telekit/config/control_pf_mouth.yaml).")
 
 
+#: a grounding YAML in place of the defaults, shared with ``telekit teleop``
+GROUNDING_CONFIG_OPTION = click.option(
+    "--grounding-config", "grounding_config", type=click.Path(dir_okay=False), default=None,
+    help="Grounding YAML (any subset of the pipeline's keys, e.g. "
+         "telekit/config/grounding_follow.yaml: {G} follows a pushed target).")
+
+
 def checked_controller_config(path: str | None) -> str | None:
     """``--config`` as an absolute path, after loading it once here (a bad file is a clear
     error before any trial starts, not one per worker)."""
-    if path is None:
-        return None
     from telekit.control.config import load_controller_config
 
-    load_controller_config(path)
+    return _checked(path, load_controller_config)
+
+
+def checked_grounding_config(path: str | None) -> str | None:
+    """``--grounding-config`` as an absolute path, after loading it once here."""
+    from telekit.grounding.pipeline import load_grounding_config
+
+    return _checked(path, load_grounding_config)
+
+
+def _checked(path: str | None, load) -> str | None:
+    if path is None:
+        return None
+    load(path)
     return str(Path(path).resolve())
 
 
@@ -73,6 +91,7 @@ def _csv(value: str, flag: str) -> tuple[str, ...]:
               show_default=True, help="Distance field: live TSDF/ESDF or the scene's truth.")
 @PF_OPTION
 @CONTROLLER_CONFIG_OPTION
+@GROUNDING_CONFIG_OPTION
 @click.option("--workers", type=click.IntRange(min=1), default=2, show_default=True,
               help="Parallel worker processes (one trial each, one torch thread).")
 @click.option("--ray", "ray_address", default=None,
@@ -88,7 +107,7 @@ def _csv(value: str, flag: str) -> tuple[str, ...]:
 @click.pass_context
 def ablation(ctx: click.Context, trials: int, tasks: str, conditions: str, seed: int,
              duration_s: float, map_source: str, pf: str, controller_config: str | None,
-             workers: int, ray_address: str | None,
+             grounding_config: str | None, workers: int, ray_address: str | None,
              out_dir: Path | None, trial_files: tuple[Path, ...], as_json: bool) -> None:
     """The paper's ablation: success / trials with Wilson 95% intervals and failure causes."""
     from telekit.eval.ablation import AblationPlan, plan_from_trials, read_trials, run_ablation
@@ -104,7 +123,8 @@ def ablation(ctx: click.Context, trials: int, tasks: str, conditions: str, seed:
     plan = AblationPlan(trials=trials, tasks=_csv(tasks, "--tasks"),
                         conditions=_csv(conditions, "--conditions"), seed=seed,
                         duration_s=duration_s, map_source=map_source, pf=pf,
-                        controller_config=checked_controller_config(controller_config))
+                        controller_config=checked_controller_config(controller_config),
+                        grounding_config=checked_grounding_config(grounding_config))
     console = Console(stderr=True)
     done = []
 

@@ -10,8 +10,10 @@ import click
 from rich.console import Console
 from telekit.cli.evaluation import (
     CONTROLLER_CONFIG_OPTION,
+    GROUNDING_CONFIG_OPTION,
     PF_OPTION,
     checked_controller_config,
+    checked_grounding_config,
     options_given,
 )
 
@@ -83,6 +85,7 @@ def _operator_source(spec: str, depth_constant: float | None):
 @click.option("--no-assist", is_flag=True, help="Ablation: no potential-field assistance.")
 @PF_OPTION
 @CONTROLLER_CONFIG_OPTION
+@GROUNDING_CONFIG_OPTION
 @click.option("--autonomous", is_flag=True,
               help="The operator hands the grasp to the autonomous mode (two fingers, fist).")
 @click.option("--map", "map_source", type=click.Choice(["live", "truth"]), default="live",
@@ -104,7 +107,8 @@ def teleop(ctx: click.Context, use_sim: bool, use_spot: bool, hostname: str | No
            dry_run: bool, synthetic: bool, base_url: str | None, vlm_model: str | None,
            api_key_env: str, task: str,
            operator_spec: str | None, prompt: str | None, no_collision: bool, no_assist: bool,
-           pf: str, controller_config: str | None, autonomous: bool, map_source: str,
+           pf: str, controller_config: str | None, grounding_config: str | None,
+           autonomous: bool, map_source: str,
            duration_s: float, seed: int,
            depth_constant: float | None, gui: bool, record_dir: Path | None,
            as_json: bool) -> None:
@@ -124,7 +128,8 @@ def teleop(ctx: click.Context, use_sim: bool, use_spot: bool, hostname: str | No
     if use_spot:
         _teleop_spot(hostname, dry_run, synthetic, base_url, vlm_model, api_key_env,
                      operator_spec or "camera", prompt, duration_s, depth_constant, as_json, pf,
-                     checked_controller_config(controller_config), record_dir)
+                     checked_controller_config(controller_config),
+                     checked_grounding_config(grounding_config), record_dir)
         return
     from telekit.eval.trial import TrialSpec, run_trial
     from telekit.session_record import SessionRecorder
@@ -136,7 +141,8 @@ def teleop(ctx: click.Context, use_sim: bool, use_spot: bool, hostname: str | No
                                                                       depth_constant)
     spec = TrialSpec(task=task, condition=condition, seed=seed, duration_s=duration_s,
                      map_source=map_source, pf=pf,
-                     controller_config=checked_controller_config(controller_config))
+                     controller_config=checked_controller_config(controller_config),
+                     grounding_config=checked_grounding_config(grounding_config))
     result = run_trial(spec, operator_frames=frames, real_time=frames is not None,
                        prompt=prompt, gui=gui,
                        on_perception=None if recorder is None else recorder.on_perception)
@@ -177,7 +183,7 @@ def _teleop_spot(hostname: str | None, dry_run: bool, synthetic: bool, base_url:
                  vlm_model: str | None, api_key_env: str, operator_spec: str,
                  prompt: str | None, duration_s: float, depth_constant: float | None,
                  as_json: bool, pf: str, controller_config: str | None,
-                 record_dir: Path | None) -> None:
+                 grounding_config: str | None, record_dir: Path | None) -> None:
     from telekit.robot.safety import SafetyConfig, SafetyMonitor
     from telekit.robot.spot import SpotConfig, SpotRobot, connect_spot
     from telekit.session_record import SessionRecorder
@@ -210,6 +216,7 @@ def _teleop_spot(hostname: str | None, dry_run: bool, synthetic: bool, base_url:
             log = run_robot_session(robot, safety, frames, duration_s, prompt, grounder,
                                     advance=robot.transport.sleep_s,
                                     pf=pf, controller_config=controller_config,
+                                    grounding_config=grounding_config,
                                     record=None if recorder is None else recorder.on_perception)
         except KeyboardInterrupt:
             click.echo("interrupted: arm frozen, lease returned", err=True)

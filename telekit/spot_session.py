@@ -17,7 +17,7 @@ import numpy as np
 from telekit.control.config import load_controller_config
 from telekit.control.controller import ArmController
 from telekit.grounding.detection import GroundingBackend
-from telekit.grounding.pipeline import GroundingPipeline
+from telekit.grounding.pipeline import GroundingPipeline, load_grounding_config
 from telekit.grounding.trackers import TRACKERS
 from telekit.mapping.config import MapperConfig
 from telekit.mapping.mapper import Mapper
@@ -40,11 +40,13 @@ def run_robot_session(robot: Robot, safety: SafetyMonitor,
                       advance: Callable[[float], None] = time.sleep,
                       pf: str | None = None,
                       controller_config: str | None = None,
+                      grounding_config: str | None = None,
                       record: Callable[[float, dict, object], None] | None = None) -> TeleopLog:
     """Run the loop against a robot; ``advance`` waits on the robot's clock (wall time on a
     real Spot: ``SpotRobot.transport.sleep_s``); ``pf`` ("static" / "accumulated") overrides
     the controller YAML's reading of Eq. (pf) (``assist.accumulate``); ``controller_config`` is
-    that YAML (None: the shipped one); ``record`` receives every
+    that YAML (None: the shipped one), ``grounding_config`` the grounding YAML (None: the
+    defaults); ``record`` receives every
     perception tick (``SessionRecorder.on_perception``). Returns the loop's log."""
     body = robot.world_T_body()[:3, 3]
     lower, upper = WORKSPACE_FROM_BODY_M
@@ -53,7 +55,8 @@ def run_robot_session(robot: Robot, safety: SafetyMonitor,
     grounding = None
     if grounder is not None and prompt:
         grounding = GroundingPipeline(grounder, {c: TRACKERS.make("classic", c)
-                                                 for c in CAMERA_NAMES})
+                                                 for c in CAMERA_NAMES},
+                                      load_grounding_config(grounding_config))
     config = load_controller_config(controller_config)
     if pf is not None:
         config = config.with_pf_reading(pf)

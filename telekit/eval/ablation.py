@@ -33,6 +33,7 @@ class AblationPlan:
     map_source: str = "live"
     pf: str = "static"
     controller_config: str | None = None  #: controller YAML (None: the shipped one)
+    grounding_config: str | None = None  #: grounding YAML (None: the defaults)
 
 
 def wilson_interval(successes: int, trials: int, z: float = 1.959964) -> tuple[float, float]:
@@ -51,7 +52,8 @@ def plan_trials(plan: AblationPlan) -> list[TrialSpec]:
     check_trial_names(plan.tasks, plan.conditions)
     return [TrialSpec(task=task, condition=condition, seed=plan.seed + k,
                       duration_s=plan.duration_s, map_source=plan.map_source, pf=plan.pf,
-                      controller_config=plan.controller_config)
+                      controller_config=plan.controller_config,
+                      grounding_config=plan.grounding_config)
             for task in plan.tasks for condition in plan.conditions for k in range(plan.trials)]
 
 
@@ -128,6 +130,7 @@ def aggregate(plan: AblationPlan, results: list[dict]) -> dict:
     return {"conditions": table, "seed": plan.seed, "trials_per_cell": plan.trials,
             "tasks": list(plan.tasks), "map": plan.map_source, "pf": plan.pf,
             "controller_config": plan.controller_config,
+            "grounding_config": plan.grounding_config,
             "sim_time_s_total": round(sum(sim), 2), "wall_time_s_total": round(sum(wall), 2),
             "real_time_factor": round(sum(sim) / max(sum(wall), 1e-9), 3)}
 
@@ -141,16 +144,23 @@ def plan_from_trials(results: list[dict], map_source: str = "live") -> AblationP
     readings = {r.get("pf", "static") for r in results}
     if len(readings) > 1:
         raise UserError(f"--from-trials: the trials mix PF readings {sorted(readings)}")
-    configs = {r.get("controller_config") for r in results}
-    if len(configs) > 1:
-        raise UserError("--from-trials: the trials mix controller configs "
-                        f"{sorted(str(c) for c in configs)}")
+    configs = {kind: _one_config(results, kind) for kind in ("controller", "grounding")}
     conditions = tuple(c for c in CONDITIONS if any(r["condition"] == c for r in results))
     tasks = tuple(dict.fromkeys(r["task"] for r in results))
     cells = Counter((r["task"], r["condition"]) for r in results)
     return AblationPlan(trials=max(cells.values()), tasks=tasks, conditions=conditions,
                         seed=min(r["seed"] for r in results), map_source=map_source,
-                        pf=readings.pop(), controller_config=configs.pop())
+                        pf=readings.pop(), controller_config=configs["controller"],
+                        grounding_config=configs["grounding"])
+
+
+def _one_config(results: list[dict], kind: str) -> str | None:
+    """The ``{kind}_config`` all trials share (None where saved before the field)."""
+    configs = {r.get(f"{kind}_config") for r in results}
+    if len(configs) > 1:
+        raise UserError(f"--from-trials: the trials mix {kind} configs "
+                        f"{sorted(str(c) for c in configs)}")
+    return configs.pop()
 
 
 _TRIAL_KEYS = frozenset({"task", "condition", "seed", "success", "outcome"})

@@ -21,7 +21,7 @@ from telekit.errors import UserError
 from telekit.eval.virtual_operator import OperatorView, VirtualOperator, VirtualOperatorConfig
 from telekit.geometry.transforms import invert_transform, transform_points
 from telekit.grounding.detection import GROUNDERS
-from telekit.grounding.pipeline import GroundingPipeline
+from telekit.grounding.pipeline import GroundingPipeline, load_grounding_config
 from telekit.grounding.trackers import TRACKERS
 from telekit.mapping.config import MapperConfig
 from telekit.mapping.mapper import Mapper
@@ -77,6 +77,7 @@ class TrialSpec:
             reference; ``telekit.control.assist``).
         controller_config: a controller YAML (None: the shipped
             ``telekit/config/control.yaml``).
+        grounding_config: a grounding YAML (None: :class:`PipelineConfig`'s defaults).
     """
 
     task: str = "valve"
@@ -91,6 +92,7 @@ class TrialSpec:
     smoother: str = "ema"
     pf: str = "static"
     controller_config: str | None = None
+    grounding_config: str | None = None
 
 
 @dataclass(frozen=True)
@@ -118,6 +120,7 @@ class TrialResult:
         return {
             "task": self.spec.task, "condition": self.spec.condition, "seed": self.spec.seed,
             "pf": self.spec.pf, "controller_config": self.spec.controller_config,
+            "grounding_config": self.spec.grounding_config,
             "success": self.success, "outcome": self.outcome, "detail": self.detail,
             "contacts": self.contacts, "sim_time_s": round(self.sim_time_s, 3),
             "wall_time_s": round(self.wall_time_s, 3),
@@ -238,7 +241,8 @@ def run_trial(spec: TrialSpec, robot: SimRobot | None = None,
             robot, spec.task, "autonomous" if autonomous else "shared", spec)
         monitor = TaskMonitor(robot, task)
         grounding = GroundingPipeline(GROUNDERS.make("sim", robot.catalog),
-                                      {c: TRACKERS.make("sim", c) for c in CAMERA_NAMES})
+                                      {c: TRACKERS.make("sim", c) for c in CAMERA_NAMES},
+                                      load_grounding_config(spec.grounding_config))
         if isinstance(operator, _VirtualOperatorSource):
             operator.grounding = grounding
         mapper = fixed = None

@@ -74,6 +74,11 @@ class GraspFrameLatch:
     frame: GraspFrame | None = None
     _pending: list[np.ndarray] = field(default_factory=list)
 
+    @property
+    def pending(self) -> list[np.ndarray]:
+        """The measurements in a row far from {G} so far (``consecutive`` of them re-latch)."""
+        return list(self._pending)
+
     def latch(self, world_T_grasp: np.ndarray, stamp_s: float) -> GraspFrame:
         self.frame = GraspFrame(np.array(world_T_grasp, float), stamp_s)
         self._pending.clear()

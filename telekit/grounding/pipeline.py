@@ -18,11 +18,12 @@ import logging
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from enum import Enum
+from pathlib import Path
 
 import cv2
 import numpy as np
 
-from telekit.config_dict import dataclass_from_dict
+from telekit.config_dict import dataclass_from_dict, read_yaml
 from telekit.errors import UserError
 from telekit.grounding.detection import Detection, GroundingBackend, GroundingError
 from telekit.grounding.frames import UprightView, upright_view
@@ -42,8 +43,8 @@ from telekit.grounding.target import (
 from telekit.grounding.trackers import MaskTracker, TargetMask, mask_points_world
 from telekit.robot.interface import CameraFrame
 
-__all__ = ["TrackingState", "PipelineConfig", "GroundingStatus", "GroundingResult",
-           "GroundingPipeline", "camera_motion"]
+__all__ = ["TrackingState", "PipelineConfig", "load_grounding_config", "GroundingStatus",
+           "GroundingResult", "GroundingPipeline", "camera_motion"]
 
 LOG = logging.getLogger(__name__)
 
@@ -51,6 +52,13 @@ LOG = logging.getLogger(__name__)
 MAX_REFERENCE_POINTS = 3000
 #: fraction of re-projected reference points inside the mask that means "not moved".
 STATIC_SILHOUETTE_FRACTION = 0.8
+#: ``motion_test: depth``: how far a reference point's measured depth may be from its
+#: re-projected depth and still count as "not moved".
+MOTION_DEPTH_TOL_M = 0.015
+#: ``motion_test: depth``: reference points within this of the measured depth give the
+#: translation estimate its start along the camera's axis.
+MOTION_DEPTH_START_M = 0.06
+MOTION_TESTS = ("silhouette", "depth")
 
 
 class TrackingState(str, Enum):
@@ -76,6 +84,10 @@ class PipelineConfig:
         aabb_margin_m: padding of the target AABB (ESDF carve-out).
         latch: {G} latch parameters.
         seed: body-camera seeding / depth-consistency parameters.
+        motion_test: how a hand mask tells whether the target moved since {G} latched:
+            "silhouette" (its reference points re-project inside the mask) or "depth" (they
+            must also meet the measured depth, so a push along the camera's axis counts, and
+            the translation estimate is refined; docs/grounding.md "A pushed target").
     """
 
     hand_camera: str = "hand"
@@ -89,11 +101,29 @@ class PipelineConfig:
     aabb_margin_m: float = 0.03
     latch: LatchConfig = field(default_factory=LatchConfig)
     seed: SeedConfig = field(default_factory=SeedConfig)
+    motion_test: str = "silhouette"
+
+    def __post_init__(self) -> None:
+        if self.motion_test not in MOTION_TESTS:
+            raise ValueError(f"motion_test must be one of {', '.join(MOTION_TESTS)}, "
+                             f"not {self.motion_test!r}")
 
     @classmethod
-    def from_dict(cls, data: dict) -> PipelineConfig:
-        """Build from YAML data; unknown keys raise :class:`UserError` naming the key."""
-        return dataclass_from_dict(cls, data, "grounding config")
+    def from_dict(cls, data: dict | None, where: str = "grounding config") -> PipelineConfig:
+        """Build from YAML data; unknown keys and bad values raise :class:`UserError` naming
+        ``where`` and the key."""
+        try:
+            return dataclass_from_dict(cls, data, where)
+        except ValueError as exc:
+            raise UserError(f"{where}: {exc}") from None
+
+
+def load_grounding_config(path: str | Path | None = None) -> PipelineConfig:
+    """A grounding YAML (any subset of :class:`PipelineConfig`'s keys, e.g.
+    ``telekit/config/grounding_follow.yaml``); None: the defaults."""
+    if path is None:
+        return PipelineConfig()
+    return PipelineConfig.from_dict(read_yaml(path, "grounding config"), where=str(path))
 
 
 @dataclass(frozen=True)
@@ -443,10 +473,12 @@ class GroundingPipeline:
     def _measure_grasp_point(self, mask: TargetMask, now_s: float) -> None:
         """Feed the latch one measurement of the affordance point from a hand mask.
 
-        Silhouette test first: the object's reference surface points (world, from lock),
+        Motion test first: the object's reference surface points (world, from lock),
         re-projected through the current camera, fall inside the current mask wherever the
-        camera is if the object has not moved (self-occluded points too). If ≥
-        ``STATIC_SILHOUETTE_FRACTION`` do, the measurement is {G} itself (and the newly seen
+        camera is if the object has not moved (self-occluded points too); with
+        ``motion_test: depth`` they must also lie within ``MOTION_DEPTH_TOL_M`` of the measured
+        depth (points behind a nearer surface of the mask are not counted). If ≥
+        ``STATIC_SILHOUETTE_FRACTION`` pass, the measurement is {G} itself (and the newly seen
         surface joins the reference); otherwise the translation since lock is estimated
         (``estimate_translation_m``) and the measurement is p_aff + t.
         """
@@ -460,17 +492,49 @@ class GroundingPipeline:
             return
         near_mask = cv2.dilate(mask.mask.astype(np.uint8), np.ones((5, 5), np.uint8))
         pixels = np.round(uv[visible]).astype(int)
-        inside = near_mask[pixels[:, 1], pixels[:, 0]].astype(bool).mean()
+        inside = near_mask[pixels[:, 1], pixels[:, 0]].astype(bool)
         current = mask_points_world(frame, mask.mask, 500)
-        if inside >= STATIC_SILHOUETTE_FRACTION:
+        depth = self.config.motion_test == "depth"
+        if depth:
+            static, starts = self._depth_motion_test(frame, pixels, z[visible], inside,
+                                                     t_latched)
+        else:
+            static, starts = inside.mean() >= STATIC_SILHOUETTE_FRACTION, ()
+        if static:
             self._latch.update(self._latch.frame.p_world_m, now_s)
             merged = np.vstack([self._reference_points, current - t_latched])
             step = int(np.ceil(len(merged) / MAX_REFERENCE_POINTS))
             self._reference_points = merged[::step] if step > 1 else merged
             return
-        t = estimate_translation_m(self._reference_points, current)
+        t = estimate_translation_m(self._reference_points, current, extra_starts=starts,
+                                   refine=depth)
         if t is not None:
             self._latch.update(self._p_affordance + t, now_s)
+
+    def _depth_motion_test(self, frame: CameraFrame, pixels: np.ndarray, z_m: np.ndarray,
+                           inside: np.ndarray, t_latched: np.ndarray
+                           ) -> tuple[bool, tuple[np.ndarray, ...]]:
+        """``motion_test: depth``: (not moved?, extra starts of the translation estimate).
+
+        The starts are the latched translation moved along the camera's axis by the median
+        depth difference of the reference points near the measured surface, and the mean of
+        the latch's pending measurements (relative to p_aff).
+        """
+        measured = frame.depth_m[pixels[:, 1], pixels[:, 0]]
+        valid = measured > 0
+        hidden = inside & valid & (measured < z_m - MOTION_DEPTH_TOL_M)
+        agree = inside & valid & (np.abs(measured - z_m) <= MOTION_DEPTH_TOL_M)
+        counted = ~hidden
+        if counted.sum() >= 10 and agree[counted].mean() >= STATIC_SILHOUETTE_FRACTION:
+            return True, ()
+        starts = []
+        near = inside & valid & (np.abs(measured - z_m) < MOTION_DEPTH_START_M)
+        if near.sum() >= 10:
+            starts.append(t_latched + np.median(measured[near] - z_m[near])
+                          * frame.world_T_camera[:3, 2])
+        if self._latch.pending:
+            starts.append(np.mean(self._latch.pending, axis=0) - self._p_affordance)
+        return False, tuple(starts)
 
     def _step_body(self, frame: CameraFrame) -> TargetMask:
         tracker = self.trackers[frame.camera]

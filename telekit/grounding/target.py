@@ -184,38 +184,62 @@ def object_centre_world(frame: CameraFrame, mask: np.ndarray
     return np.median(points, axis=0), float(np.max(hi - lo))
 
 
+#: inlier radius of the fine refinement of :func:`estimate_translation_m` and the radius
+#: within which its starts are scored (``refine=True``).
+FINE_INLIER_M = 0.012
+FINE_SCORE_M = 0.008
+
+
 def estimate_translation_m(reference_world_m: np.ndarray, current_world_m: np.ndarray,
-                           inlier_m: float = 0.03, iterations: int = 8) -> np.ndarray | None:
+                           inlier_m: float = 0.03, iterations: int = 8,
+                           extra_starts: tuple[np.ndarray, ...] = (), refine: bool = False
+                           ) -> np.ndarray | None:
     """Translation t with ``current ≈ reference + t``: translation-only ICP (median of inlier
-    nearest-neighbour residuals) started from 0 and from the difference of medians; the
-    start ending with more inliers wins.
+    nearest-neighbour residuals) started from 0, from the difference of medians and from
+    ``extra_starts``; the start ending with more inliers wins.
 
     Viewpoint-robust where the median of the visible surface is not: a static object seen
     from elsewhere shows other surfaces, but those overlapping the reference pull t to 0.
-    None when fewer than 10 points match.
+    With ``refine``, each start is refined again with ``FINE_INLIER_M`` inliers and scored
+    by its points within ``FINE_SCORE_M``: a 3 cm inlier radius cannot tell a push of 3 cm
+    along one face from a slide along another, a tight one can. None when fewer than 10
+    points match.
     """
     if len(reference_world_m) < 10 or len(current_world_m) < 10:
         return None
     tree = cKDTree(reference_world_m)
+    starts = (np.zeros(3), np.median(current_world_m, axis=0)
+              - np.median(reference_world_m, axis=0), *extra_starts)
     best, best_inliers = None, 0
-    # start from "not moved" (the usual case) and from the difference of medians (a move)
-    for t in (np.zeros(3),
-              np.median(current_world_m, axis=0) - np.median(reference_world_m, axis=0)):
-        for _ in range(iterations):
-            distance, index = tree.query(current_world_m - t)
-            inliers = distance < inlier_m
-            if inliers.sum() < 10:
-                break
-            t_next = np.median(current_world_m[inliers] - reference_world_m[index[inliers]],
-                               axis=0)
-            converged = np.linalg.norm(t_next - t) < 1e-4
-            t = t_next
-            if converged:
-                break
-        count = int((tree.query(current_world_m - t)[0] < inlier_m).sum())
+    for t in starts:
+        t = _icp_translation(tree, reference_world_m, current_world_m, np.asarray(t, float),
+                             inlier_m, iterations, stop_converged=True)
+        score_m = inlier_m
+        if refine:
+            t = _icp_translation(tree, reference_world_m, current_world_m, t, FINE_INLIER_M,
+                                 iterations, stop_converged=False)
+            score_m = FINE_SCORE_M
+        count = int((tree.query(current_world_m - t)[0] < score_m).sum())
         if count >= 10 and count > best_inliers:
             best, best_inliers = t, count
     return best
+
+
+def _icp_translation(tree: cKDTree, reference: np.ndarray, current: np.ndarray, t: np.ndarray,
+                     inlier_m: float, iterations: int, stop_converged: bool) -> np.ndarray:
+    """Up to ``iterations`` steps t ← median of the inlier residuals (stops early when fewer
+    than 10 points are inliers, or, with ``stop_converged``, when t moved < 0.1 mm)."""
+    for _ in range(iterations):
+        distance, index = tree.query(current - t)
+        inliers = distance < inlier_m
+        if inliers.sum() < 10:
+            break
+        t_next = np.median(current[inliers] - reference[index[inliers]], axis=0)
+        converged = np.linalg.norm(t_next - t) < 1e-4
+        t = t_next
+        if stop_converged and converged:
+            break
+    return t
 
 
 def target_aabb_world(frame: CameraFrame, mask: np.ndarray, margin_m: float = 0.03,

@@ -1,10 +1,13 @@
 import threading
+from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from telekit.errors import UserError
 from telekit.grounding.detection import Detection
+from telekit.grounding.latch import LatchConfig
 from telekit.grounding.pipeline import GroundingPipeline, PipelineConfig, TrackingState
 from telekit.grounding.sim_backend import SimGrounder
 from telekit.grounding.synthetic import (
@@ -267,22 +270,74 @@ def test_state_changes_are_logged_and_cancel_goes_idle(caplog):
     assert pipe.masks == {} and pipe.target_aabb_world is None
 
 
-def test_depth_noise_and_viewpoint_change_do_not_move_g():
-    from dataclasses import replace
+def _noisy_depth(frames_by_camera, rng, sigma_m=0.01):
+    return {c: replace(f, depth_m=np.where(f.depth_m > 0, f.depth_m + rng.normal(
+        0, sigma_m, f.depth_m.shape), 0).astype(np.float32)) for c, f in frames_by_camera.items()}
 
+
+def _noisy_sway(pipe, world):
+    """30 mask updates with 1 cm depth noise; the hand camera slides sideways after 4 s."""
+    rng = np.random.default_rng(5)
+    for i in range(30):
+        t = i * PERIOD_S
+        pipe.update(_noisy_depth(frames(world, t, sway_m_s=0.0 if t < 4 else 0.05), rng), t)
+
+
+def test_depth_noise_and_viewpoint_change_do_not_move_g():
     world = World()
     pipe = _pipeline(world, "sim")
     pipe.request("wheel valve")
-    rng = np.random.default_rng(5)
-
-    def noisy(fr):
-        return {c: replace(f, depth_m=np.where(f.depth_m > 0, f.depth_m + rng.normal(
-            0, 0.01, f.depth_m.shape), 0).astype(np.float32)) for c, f in fr.items()}
-
-    for i in range(30):
-        t = i * PERIOD_S
-        pipe.update(noisy(frames(world, t, sway_m_s=0.0 if t < 4 else 0.05)), t)
+    _noisy_sway(pipe, world)
     assert pipe.state == TrackingState.TRACKING
     assert pipe.grasp_frame_world.relatches == 0
     true_grasp = world.affordance_points_world_m(VALVE)[0]
     assert np.linalg.norm(pipe.grasp_frame_world.p_world_m - true_grasp) < 0.02
+
+
+FOLLOW = dict(motion_test="depth", latch=LatchConfig(move_threshold_m=0.015))
+
+
+@pytest.mark.parametrize("config, follows", [({}, False), (FOLLOW, True)])
+def test_push_along_the_hand_cameras_axis_moves_g_only_with_the_depth_test(config, follows):
+    """A valve pushed 3 cm away from the hand camera keeps its silhouette: the silhouette test
+    keeps {G} where it latched, the depth test (grounding_follow.yaml) re-latches it."""
+    world = World()
+    pipe = _pipeline(world, "sim", **config)
+    pipe.request("valve")
+    _run(pipe, world, 0.0, 10)
+    latched = pipe.grasp_frame_world.p_world_m
+    world.valve_centre = world.valve_centre + np.array([0.03, 0.0, 0.0])
+    true_grasp = world.affordance_points_world_m(VALVE)[0]
+    _run(pipe, world, 4.0, 8)
+    g = pipe.grasp_frame_world
+    if follows:
+        assert g.relatches == 1
+        assert np.linalg.norm(g.p_world_m - true_grasp) < 0.01
+    else:
+        assert g.relatches == 0
+        np.testing.assert_array_equal(g.p_world_m, latched)
+
+
+def test_depth_test_keeps_g_under_depth_noise_and_a_moving_camera():
+    world = World()
+    pipe = _pipeline(world, "sim", **FOLLOW)
+    pipe.request("wheel valve")
+    _noisy_sway(pipe, world)
+    assert pipe.state == TrackingState.TRACKING
+    assert pipe.grasp_frame_world.relatches == 0
+
+
+def test_grounding_config_file_and_its_errors(tmp_path):
+    from telekit.grounding.pipeline import load_grounding_config
+
+    shipped = load_grounding_config(Path(__file__).parents[2] / "telekit/config/"
+                                    "grounding_follow.yaml")
+    assert shipped == PipelineConfig(**FOLLOW)
+    assert load_grounding_config(None) == PipelineConfig()
+    bad = tmp_path / "g.yaml"
+    bad.write_text("motion_test: deep\n")
+    with pytest.raises(UserError, match=r"g\.yaml: motion_test must be one of"):
+        load_grounding_config(bad)
+    bad.write_text("latch: {threshold: 1}\n")
+    with pytest.raises(UserError, match=r"g\.yaml: unknown key latch\.'threshold'"):
+        load_grounding_config(bad)

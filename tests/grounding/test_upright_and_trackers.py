@@ -103,3 +103,13 @@ def test_translation_estimate_is_viewpoint_robust():
     np.testing.assert_allclose(estimate_translation_m(reference, moved), [0.05, 0.08, 0.02],
                                atol=0.01)
     assert estimate_translation_m(reference[:5], current) is None
+    # refined (motion_test: depth): the same answers, also for a push of 3 cm along the front
+    # face's normal seen from the other viewpoint, started near it
+    np.testing.assert_allclose(estimate_translation_m(reference, current, refine=True), 0.0,
+                               atol=0.005)
+    np.testing.assert_allclose(estimate_translation_m(reference, moved, refine=True),
+                               [0.05, 0.08, 0.02], atol=0.005)
+    pushed = current + np.array([0.03, 0.0, 0.0])
+    near_push = (np.array([0.025, 0.0, 0.0]),)
+    np.testing.assert_allclose(estimate_translation_m(reference, pushed, extra_starts=near_push,
+                                                      refine=True), [0.03, 0.0, 0.0], atol=0.01)

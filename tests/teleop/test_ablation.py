@@ -91,6 +91,8 @@ def test_saved_trials_mistakes_are_clear_errors(tmp_path):
         plan_from_trials(rows + [_trial("valve", "full", 1, pf="accumulated")])
     with pytest.raises(UserError, match="mix controller configs"):
         plan_from_trials(rows + [_trial("valve", "full", 1, controller_config="/x/c.yaml")])
+    with pytest.raises(UserError, match="mix grounding configs"):
+        plan_from_trials(rows + [_trial("valve", "full", 1, grounding_config="/x/g.yaml")])
     result = CliRunner().invoke(cli, ["eval", "ablation", "--from-trials", str(tmp_path / "a.json"),
                                       "--trials", "3"])
     assert result.exit_code != 0 and "drop --trials" in result.output
@@ -119,10 +121,15 @@ def test_a_controller_config_reaches_every_trials_controller(tmp_path):
 
 def test_a_bad_controller_config_fails_before_any_trial(tmp_path):
     (tmp_path / "c.yaml").write_text("mppi: {particle: 64}\n")
-    for args in (["eval", "ablation", "--trials", "1"], ["teleop", "--sim"]):
+    (tmp_path / "g.yaml").write_text("latch: {threshold: 0.01}\n")
+    for args in (["eval", "ablation", "--trials", "1"], ["teleop", "--sim"],
+                 ["teleop", "--spot", "--synthetic"]):
         result = CliRunner().invoke(cli, [*args, "--config", str(tmp_path / "c.yaml")])
         assert result.exit_code == 1
         assert "c.yaml: unknown key mppi.'particle'" in result.output
+        result = CliRunner().invoke(cli, [*args, "--grounding-config", str(tmp_path / "g.yaml")])
+        assert result.exit_code == 1
+        assert "g.yaml: unknown key latch.'threshold'" in result.output
     result = CliRunner().invoke(cli, ["teleop", "--sim", "--config", str(tmp_path / "none.yaml")])
     assert result.exit_code == 1 and "none.yaml: controller config not found" in result.output
 
@@ -133,13 +140,17 @@ def test_reduced_ablation_runs_in_worker_processes(tmp_path):
 
     config = tmp_path / "control.yaml"  # a copy of the shipped controller YAML, by --config
     config.write_text(DEFAULT_CONFIG_PATH.read_text())
+    follow = DEFAULT_CONFIG_PATH.parent / "grounding_follow.yaml"
     result = CliRunner().invoke(cli, [
         "eval", "ablation", "--trials", "1", "--tasks", "valve", "--conditions", "teleop,full",
         "--duration", "2", "--map", "truth", "--workers", "2", "--config", str(config),
-        "--json", "--out", str(tmp_path)])
+        "--grounding-config", str(follow), "--json", "--out", str(tmp_path)])
     assert result.exit_code == 0, result.output
     summary = json.loads(result.output.strip().splitlines()[-1])
     assert summary["controller_config"] == str(config.resolve())
+    assert summary["grounding_config"] == str(follow.resolve())
+    trials = json.loads((tmp_path / "trials.json").read_text())
+    assert {t["grounding_config"] for t in trials} == {str(follow.resolve())}
     for condition in ("teleop", "full"):
         cell = summary["conditions"][condition]["valve"]
         assert cell["trials"] == 1 and set(cell["failures"]) == {"contact", "missed_grasp",
