@@ -102,6 +102,9 @@ class WorldCollisionCostConfig:
     #: for the claw to reach a target standing on its support (the support stays an obstacle)
     approach_activation_m: float = 0.05
     approach_radius_m: float = 0.4
+    #: also use ``approach_activation_m`` while the claw is closed (carrying an object down
+    #: onto a support: with η = 0.10 the claw stops ~10 cm above the place box)
+    approach_when_closed: bool = False
 
 
 @dataclass(frozen=True)

@@ -189,7 +189,8 @@ class ArmController:
             roll_target_rad=self._roll_rad,
             gripper_rad=joint_state.gripper_open_fraction * self.rollout.gripper_lower_rad,
             world_R_body=t(self._world_T_body[:3, :3]), p_body_world_m=t(self._world_T_body[:3, 3]),
-            field=self._field, world_activation_m=self._world_activation(body_T_tool[:3, 3]))
+            field=self._field,
+            world_activation_m=self._world_activation(body_T_tool[:3, 3], claw_open))
         previous_plan = self.mppi.mean.clone()  # last cycle's plan, already shifted
         start = time.perf_counter()
         self.mppi.optimize()
@@ -222,9 +223,12 @@ class ArmController:
             return None
         return transform_points(invert_transform(self._world_T_body), self._p_grasp_world)
 
-    def _world_activation(self, p_tool_body_m: np.ndarray) -> float:
-        """World-collision η: the approach value while the tool is near the grasp frame."""
+    def _world_activation(self, p_tool_body_m: np.ndarray, claw_open: bool) -> float:
+        """World-collision η: the approach value while the tool is near the grasp frame (and,
+        with ``approach_when_closed``, while the claw is closed)."""
         config = self.config.costs.world_collision
+        if config.approach_when_closed and not claw_open:
+            return config.approach_activation_m
         p_grasp = self._p_grasp_body()
         if p_grasp is None:
             return config.activation_m

@@ -488,13 +488,17 @@ class GroundingPipeline:
         k = frame.intrinsics
         visible = (np.isfinite(uv).all(axis=1) & (z > 0) & (uv[:, 0] >= 0)
                    & (uv[:, 0] <= k.width - 1) & (uv[:, 1] >= 0) & (uv[:, 1] <= k.height - 1))
+        depth = self.config.motion_test == "depth"
+        current = mask_points_world(frame, mask.mask, 500)
         if visible.sum() < 10:
+            # the camera no longer sees where the object latched: with the depth test the
+            # object (e.g. carried in the claw) is measured where it is now
+            if depth:
+                self._measure_translation(current, self._pending_starts(), now_s)
             return
         near_mask = cv2.dilate(mask.mask.astype(np.uint8), np.ones((5, 5), np.uint8))
         pixels = np.round(uv[visible]).astype(int)
         inside = near_mask[pixels[:, 1], pixels[:, 0]].astype(bool)
-        current = mask_points_world(frame, mask.mask, 500)
-        depth = self.config.motion_test == "depth"
         if depth:
             static, starts = self._depth_motion_test(frame, pixels, z[visible], inside,
                                                      t_latched)
@@ -506,10 +510,26 @@ class GroundingPipeline:
             step = int(np.ceil(len(merged) / MAX_REFERENCE_POINTS))
             self._reference_points = merged[::step] if step > 1 else merged
             return
-        t = estimate_translation_m(self._reference_points, current, extra_starts=starts,
-                                   refine=depth)
+        if depth:
+            self._measure_translation(current, starts, now_s)
+            return
+        t = estimate_translation_m(self._reference_points, current)
         if t is not None:
             self._latch.update(self._p_affordance + t, now_s)
+
+    def _measure_translation(self, current_world_m: np.ndarray,
+                             starts: tuple[np.ndarray, ...], now_s: float) -> None:
+        """``motion_test: depth``: the refined translation estimate, fed to the latch."""
+        t = estimate_translation_m(self._reference_points, current_world_m,
+                                   extra_starts=starts, refine=True)
+        if t is not None:
+            self._latch.update(self._p_affordance + t, now_s)
+
+    def _pending_starts(self) -> tuple[np.ndarray, ...]:
+        """The mean of the latch's pending measurements as a translation (relative to p_aff)."""
+        if not self._latch.pending:
+            return ()
+        return (np.mean(self._latch.pending, axis=0) - self._p_affordance,)
 
     def _depth_motion_test(self, frame: CameraFrame, pixels: np.ndarray, z_m: np.ndarray,
                            inside: np.ndarray, t_latched: np.ndarray
@@ -532,9 +552,7 @@ class GroundingPipeline:
         if near.sum() >= 10:
             starts.append(t_latched + np.median(measured[near] - z_m[near])
                           * frame.world_T_camera[:3, 2])
-        if self._latch.pending:
-            starts.append(np.mean(self._latch.pending, axis=0) - self._p_affordance)
-        return False, tuple(starts)
+        return False, (*starts, *self._pending_starts())
 
     def _step_body(self, frame: CameraFrame) -> TargetMask:
         tracker = self.trackers[frame.camera]

@@ -195,3 +195,23 @@ def test_world_activation_shrinks_only_near_the_grasp_frame(small_config, free_g
         controller.step(_state(), 0.0)
         etas.append(controller.rollout.goal.world_activation_m)
     assert etas == [world.activation_m, world.activation_m, world.approach_activation_m]
+
+
+def test_world_activation_while_the_claw_is_closed_only_when_asked(small_config, free_grid):
+    import dataclasses
+
+    controller = _controller(small_config, free_grid)
+    world = controller.config.costs.world_collision
+    costs = dataclasses.replace(controller.config.costs, world_collision=dataclasses.replace(
+        world, approach_when_closed=True))
+    holding = ArmController(dataclasses.replace(controller.config, costs=costs))
+    holding.set_distance_field(free_grid())
+    holding.set_reference(_tool_body() + [0.0, 0.1, 0.0], 0.0)
+    etas = {}
+    for name, c in (("default", controller), ("holding", holding)):
+        for open_fraction in (0.0, 1.0):  # closed, open; no {G}
+            c.step(dataclasses.replace(_state(), gripper_open_fraction=open_fraction), 0.0)
+            etas[name, open_fraction] = c.rollout.goal.world_activation_m
+    assert etas == {("default", 0.0): world.activation_m, ("default", 1.0): world.activation_m,
+                    ("holding", 0.0): world.approach_activation_m,
+                    ("holding", 1.0): world.activation_m}
