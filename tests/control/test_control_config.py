@@ -42,3 +42,17 @@ def test_the_pf_configs_change_only_the_accumulated_fields_attractor(name, extra
     assert {k for k, v in dataclasses.asdict(variant.assist).items()
             if v != getattr(shipped.assist, k)} == keys
     assert dataclasses.replace(variant, assist=shipped.assist) == shipped
+
+
+def test_the_hold_config_is_the_ray_config_with_the_closed_claw_activation():
+    import dataclasses
+
+    from telekit.control.config import DEFAULT_CONFIG_PATH
+
+    hold = load_controller_config(DEFAULT_CONFIG_PATH.parent / "control_pf_ray_hold.yaml")
+    ray = load_controller_config(DEFAULT_CONFIG_PATH.parent / "control_pf_ray.yaml")
+    assert hold.costs.world_collision.approach_when_closed
+    assert not ray.costs.world_collision.approach_when_closed
+    world = dataclasses.replace(hold.costs.world_collision, approach_when_closed=False)
+    assert dataclasses.replace(hold, costs=dataclasses.replace(hold.costs,
+                                                               world_collision=world)) == ray

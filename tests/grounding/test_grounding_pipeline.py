@@ -341,3 +341,29 @@ def test_grounding_config_file_and_its_errors(tmp_path):
     bad.write_text("latch: {threshold: 1}\n")
     with pytest.raises(UserError, match=r"g\.yaml: unknown key latch\.'threshold'"):
         load_grounding_config(bad)
+
+
+@pytest.mark.parametrize("config, follows", [({}, False), (FOLLOW, True)])
+def test_a_target_carried_with_the_hand_camera_moves_g_only_with_the_depth_test(config,
+                                                                              follows):
+    """Valve and hand camera move 1 m together (a drill carried in the claw): where {G}
+    latched is out of view; the depth test measures the target where it is now."""
+    world = World()
+    pipe = _pipeline(world, "sim", **config)
+    pipe.request("valve")
+    _run(pipe, world, 0.0, 10)
+    latched = pipe.grasp_frame_world.p_world_m
+    carry = np.array([0.0, 1.0, 0.0])
+    world.valve_centre = world.valve_centre + carry
+    hand = hand_pose()
+    hand[:3, 3] += carry
+    for i in range(8):
+        t = 4.0 + i * PERIOD_S
+        pipe.update(frames(world, t) | {"hand": render(world, "hand", hand, t)}, t)
+    g = pipe.grasp_frame_world
+    if follows:
+        assert g.relatches == 1
+        assert np.linalg.norm(g.p_world_m - world.affordance_points_world_m(VALVE)[0]) < 0.02
+    else:
+        assert g.relatches == 0
+        np.testing.assert_array_equal(g.p_world_m, latched)
