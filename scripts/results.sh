@@ -58,6 +58,11 @@ ablation ablation_pf_mouth_valve_full50 50 --tasks valve --conditions full "${MO
 # ... with the grasp point inside the part along the grounding ray (telekit/config/control_pf_ray.yaml)
 ablation ablation_pf_ray_full50 50 --tasks valve,pick --conditions full --pf accumulated \
   --config telekit/config/control_pf_ray.yaml
+FOLLOW=(--pf accumulated --config telekit/config/control_pf_ray_hold.yaml
+  --grounding-config telekit/config/grounding_follow.yaml)
+ablation ablation_pf_follow_full50 50 --tasks pick,valve --conditions full "${FOLLOW[@]}"
+ablation ablation_pf_follow_pick_full50_heldout 50 --tasks pick --conditions full \
+  "${FOLLOW[@]}" --seed 100
 
 log "eval tracking"
 "$TELEKIT" eval tracking --duration 20 --json --plot "$OUT/tracking.png" > "$OUT/tracking.json"

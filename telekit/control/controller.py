@@ -108,6 +108,8 @@ class ArmController:
         self._last_tracked: np.ndarray | None = None
         self._last_command: tuple[np.ndarray, np.ndarray] | None = None
         self._last_valid_q: np.ndarray | None = None
+        #: tool position (body) in the last cycle the claw was closed (``approach_when_closed``)
+        self._p_tool_closed_body: np.ndarray | None = None
         self.set_body_pose(np.eye(4) if world_T_body is None else world_T_body)
 
     # ------------------------------------------------------------------ inputs
@@ -225,10 +227,17 @@ class ArmController:
 
     def _world_activation(self, p_tool_body_m: np.ndarray, claw_open: bool) -> float:
         """World-collision η: the approach value while the tool is near the grasp frame (and,
-        with ``approach_when_closed``, while the claw is closed)."""
+        with ``approach_when_closed``, while the claw is closed and, after it opened, while
+        the tool is within ``approach_radius_m`` of where it was last closed: a released
+        object is not struck by the claw rising to the wider margin)."""
         config = self.config.costs.world_collision
-        if config.approach_when_closed and not claw_open:
-            return config.approach_activation_m
+        if config.approach_when_closed:
+            if not claw_open:
+                self._p_tool_closed_body = p_tool_body_m.copy()
+                return config.approach_activation_m
+            if self._p_tool_closed_body is not None and np.linalg.norm(
+                    p_tool_body_m - self._p_tool_closed_body) <= config.approach_radius_m:
+                return config.approach_activation_m
         p_grasp = self._p_grasp_body()
         if p_grasp is None:
             return config.activation_m

@@ -209,9 +209,13 @@ def test_world_activation_while_the_claw_is_closed_only_when_asked(small_config,
     holding.set_reference(_tool_body() + [0.0, 0.1, 0.0], 0.0)
     etas = {}
     for name, c in (("default", controller), ("holding", holding)):
-        for open_fraction in (0.0, 1.0):  # closed, open; no {G}
+        for open_fraction in (0.0, 1.0):  # closed, then open; no {G}
             c.step(dataclasses.replace(_state(), gripper_open_fraction=open_fraction), 0.0)
             etas[name, open_fraction] = c.rollout.goal.world_activation_m
     assert etas == {("default", 0.0): world.activation_m, ("default", 1.0): world.activation_m,
                     ("holding", 0.0): world.approach_activation_m,
-                    ("holding", 1.0): world.activation_m}
+                    ("holding", 1.0): world.approach_activation_m}  # opened where it closed
+    far = holding._p_tool_closed_body + [world.approach_radius_m + 0.05, 0.0, 0.0]
+    holding._p_tool_closed_body = far  # the claw last closed beyond approach_radius_m
+    holding.step(dataclasses.replace(_state(), gripper_open_fraction=1.0), 0.0)
+    assert holding.rollout.goal.world_activation_m == world.activation_m
