@@ -103,7 +103,8 @@ class WorldCollisionCostConfig:
     approach_activation_m: float = 0.05
     approach_radius_m: float = 0.4
     #: also use ``approach_activation_m`` while the claw is closed (carrying an object down
-    #: onto a support: with η = 0.10 the claw stops ~10 cm above the place box)
+    #: onto a support: with η = 0.10 the claw stops ~10 cm above the place box) and, after it
+    #: opened, while the tool is within ``approach_radius_m`` of where it was last closed
     approach_when_closed: bool = False
 
 
