@@ -63,6 +63,8 @@ FOLLOW=(--pf accumulated --config telekit/config/control_pf_ray_hold.yaml
 ablation ablation_pf_follow_full50 50 --tasks pick,valve --conditions full "${FOLLOW[@]}"
 ablation ablation_pf_follow_pick_full50_heldout 50 --tasks pick --conditions full \
   "${FOLLOW[@]}" --seed 100
+ablation ablation_pf_follow_valve_full50_heldout 50 --tasks valve --conditions full \
+  "${FOLLOW[@]}" --seed 100
 
 log "eval tracking"
 "$TELEKIT" eval tracking --duration 20 --json --plot "$OUT/tracking.png" > "$OUT/tracking.json"
