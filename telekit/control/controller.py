@@ -108,7 +108,7 @@ class ArmController:
         self._last_tracked: np.ndarray | None = None
         self._last_command: tuple[np.ndarray, np.ndarray] | None = None
         self._last_valid_q: np.ndarray | None = None
-        #: tool position (body) in the last cycle the claw was closed (``approach_when_closed``)
+        #: tool position (body) in the last cycle the claw was closed
         self._p_tool_closed_body: np.ndarray | None = None
         self.set_body_pose(np.eye(4) if world_T_body is None else world_T_body)
 
@@ -180,6 +180,8 @@ class ArmController:
                               f"{self.config.safety.max_field_age_s:.2f} s)", q, now_s)
         claw_open = joint_state.gripper_open_fraction >= self.config.assist.claw_open_fraction
         body_T_tool = self.model.body_T_link(q)[self.model.tool_link]  # once per cycle
+        if not claw_open:
+            self._p_tool_closed_body = body_T_tool[:3, 3].copy()
         target, reason = self._tracked_reference(now_s, claw_open, body_T_tool)
         if target is None:
             return self._hold(reason, q, now_s)
@@ -233,7 +235,6 @@ class ArmController:
         config = self.config.costs.world_collision
         if config.approach_when_closed:
             if not claw_open:
-                self._p_tool_closed_body = p_tool_body_m.copy()
                 return config.approach_activation_m
             if self._p_tool_closed_body is not None and np.linalg.norm(
                     p_tool_body_m - self._p_tool_closed_body) <= config.approach_radius_m:

@@ -489,13 +489,14 @@ class GroundingPipeline:
         visible = (np.isfinite(uv).all(axis=1) & (z > 0) & (uv[:, 0] >= 0)
                    & (uv[:, 0] <= k.width - 1) & (uv[:, 1] >= 0) & (uv[:, 1] <= k.height - 1))
         depth = self.config.motion_test == "depth"
-        current = mask_points_world(frame, mask.mask, 500)
         if visible.sum() < 10:
             # the camera no longer sees where the object latched: with the depth test the
             # object (e.g. carried in the claw) is measured where it is now
             if depth:
-                self._measure_translation(current, self._pending_starts(), now_s)
+                self._measure_translation(mask_points_world(frame, mask.mask, 500),
+                                          self._pending_starts(), now_s)
             return
+        current = mask_points_world(frame, mask.mask, 500)
         near_mask = cv2.dilate(mask.mask.astype(np.uint8), np.ones((5, 5), np.uint8))
         pixels = np.round(uv[visible]).astype(int)
         inside = near_mask[pixels[:, 1], pixels[:, 0]].astype(bool)
