@@ -214,6 +214,9 @@ class TeleopLoop:
         grid = None
         if self.mapper is not None:
             with self.log.timed("mapping"):
+                if self.grounding is not None and self.grounding.config.hold_target_in_claw:
+                    self.mapper.update_claw(self._world_T_tool(),
+                                            closed=self._gripper_command == 0.0)
                 self.mapper.integrate(list(frames.values()), masks)
                 if self.grounding is not None and not masks:
                     self.mapper.release_target()

@@ -88,6 +88,11 @@ class PipelineConfig:
             "silhouette" (its reference points re-project inside the mask) or "depth" (they
             must also meet the measured depth, so a push along the camera's axis counts, and
             the translation estimate is refined; docs/grounding.md "A pushed target").
+        hold_target_in_claw: while the claw is commanded closed, the live map keeps the
+            target's carve-out box as it was at the close, riding with the tool, and fuses no
+            pixel inside it into the static layer (:meth:`telekit.mapping.Mapper.update_claw`;
+            the teleop loop applies it). Without it, a carried object that the masks lose
+            becomes an obstacle at the claw (docs/eval.md "A carried drill in the map").
     """
 
     hand_camera: str = "hand"
@@ -102,6 +107,7 @@ class PipelineConfig:
     latch: LatchConfig = field(default_factory=LatchConfig)
     seed: SeedConfig = field(default_factory=SeedConfig)
     motion_test: str = "silhouette"
+    hold_target_in_claw: bool = False
 
     def __post_init__(self) -> None:
         if self.motion_test not in MOTION_TESTS:

@@ -37,6 +37,12 @@ class AlignedBox:
         return AlignedBox(np.minimum(self.min_world_m, other.min_world_m),
                           np.maximum(self.max_world_m, other.max_world_m))
 
+    def corners(self) -> np.ndarray:
+        """(8, 3) corner points in world."""
+        lo, hi = self.min_world_m, self.max_world_m
+        return np.array([(x, y, z) for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                         for z in (lo[2], hi[2])])
+
     def contains(self, points_world_m: np.ndarray) -> np.ndarray:
         """(...) bool: which of the (..., 3) points lie inside (faces included)."""
         p = np.asarray(points_world_m, dtype=float)

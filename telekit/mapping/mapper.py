@@ -5,6 +5,8 @@ Paper Sec. III-D: for every depth image, pixels inside the target mask are fused
 derived; masked pixels still carve free space in front of the target in the static layer.
 An axis-aligned box around the target (from the masked pixels' depth statistics) is carved out
 of every published snapshot, never out of the TSDF, so releasing the target restores the map.
+A target held in the closed claw (:meth:`Mapper.update_claw`) keeps its box, which then rides with
+the tool: the masks lose a carried object, and its pixels must not build obstacles at the claw.
 
 Threading: ``integrate`` and ``publish`` may run in different threads (a lock guards the layers;
 ``publish`` holds it only to copy them). ``latest`` is a plain attribute swapped atomically, so a
@@ -23,7 +25,7 @@ import torch
 from telekit.errors import UserError
 from telekit.geometry.camera import PinholeIntrinsics, deproject_mask
 from telekit.geometry.distance_grid import DistanceGrid
-from telekit.geometry.transforms import transform_points
+from telekit.geometry.transforms import invert_transform, transform_points
 from telekit.mapping.config import MapperConfig
 from telekit.mapping.esdf import AlignedBox, occupancy_from_tsdf, signed_distance_from_occupancy
 from telekit.mapping.tsdf import PIXELS_FREE_ONLY, TsdfLayer, VoxelGridSpec
@@ -97,6 +99,9 @@ class Mapper:
         self.static = TsdfLayer(**layer_args)
         self.dynamic = TsdfLayer(**layer_args)
         self.target_box: AlignedBox | None = None
+        self._held_corners_tool_m: np.ndarray | None = None  # (8, 3) target box in the tool
+        self._world_T_tool = np.eye(4)
+        self._claw_closed = False
         #: The newest published snapshot (None before the first ``publish``).
         self.latest: DistanceGrid | None = None
         self._lock = threading.RLock()
@@ -122,7 +127,9 @@ class Mapper:
                 target box, it replaces the previous one (union over this call's cameras), and
                 in the frames without a mask the pixels inside that box only carve free space
                 (a camera whose tracker has not found the target, e.g. a carried object
-                entering its view, must not fuse it into the static layer).
+                entering its view, must not fuse it into the static layer). A held target's
+                box (:meth:`update_claw`) joins that union, and its unmasked pixels only carve
+                free space in every frame.
             exclude: per-frame (H, W) bool masks of pixels that belong in no layer, typically the
                 robot itself (:func:`telekit.mapping.self_filter.self_filter_mask`); they only
                 carve free space in front of them. Frames with a segmentation image also
@@ -132,7 +139,8 @@ class Mapper:
         exclude = self._per_frame(frames, exclude, "exclude masks")
         excluded = [self._with_robot_pixels(frame, e) for frame, e in zip(frames, exclude,
                                                                            strict=True)]
-        box = None
+        held = self.held_box
+        box = held
         for frame, mask, skip in zip(frames, masks, excluded, strict=True):
             if mask is not None:
                 target = np.asarray(mask, bool) if skip is None else \
@@ -144,9 +152,15 @@ class Mapper:
         with self._lock:
             self.dynamic.decay(self.config.dynamic_weight_decay)
             for frame, mask, skip in zip(frames, masks, excluded, strict=True):
+                unmasked_target = None
                 if mask is None and box is not None:
                     unmasked_target = pixels_in_box(frame.depth_m, frame.intrinsics,
                                                     frame.world_T_camera, box)
+                elif held is not None:  # a mask may cover only part of a held target
+                    unmasked_target = pixels_in_box(frame.depth_m, frame.intrinsics,
+                                                    frame.world_T_camera, held) \
+                        & ~np.asarray(mask, bool)
+                if unmasked_target is not None:
                     skip = unmasked_target if skip is None else skip | unmasked_target
                 self.integrate_depth(frame.depth_m, frame.intrinsics, frame.world_T_camera, mask,
                                      frame.stamp_s, skip)
@@ -200,11 +214,40 @@ class Mapper:
             self._revision += 1
 
     def release_target(self) -> None:
-        """Forget the target: no carve-out and an empty dynamic layer; the static map returns."""
+        """Forget the target: no carve-out and an empty dynamic layer; the static map returns.
+        A target held in the claw keeps its box (the masks lose a carried object)."""
         with self._lock:
-            self.target_box = None
+            self.target_box = self.held_box
             self.dynamic.clear()
             self._revision += 1
+
+    @property
+    def held_box(self) -> AlignedBox | None:
+        """World box around the target held in the claw (posed with the tool), or None."""
+        if self._held_corners_tool_m is None:
+            return None
+        corners = transform_points(self._world_T_tool, self._held_corners_tool_m)
+        return AlignedBox(corners.min(axis=0), corners.max(axis=0))
+
+    def update_claw(self, world_T_tool: np.ndarray, closed: bool) -> None:
+        """Where the claw is and whether it is (commanded) closed, once per image set.
+
+        When the claw closes, the target box of that moment is fixed in the tool frame and
+        from then on rides with the tool (the world box of its 8 corners) until the claw
+        opens. A claw that closes while there is no target box holds nothing.
+        """
+        world_T_tool = np.asarray(world_T_tool, dtype=float)
+        with self._lock:
+            was_held = self._held_corners_tool_m is not None
+            if not closed:
+                self._held_corners_tool_m = None
+            elif not self._claw_closed and self.target_box is not None:
+                self._held_corners_tool_m = transform_points(invert_transform(world_T_tool),
+                                                             self.target_box.corners())
+            self._claw_closed = closed
+            self._world_T_tool = world_T_tool.copy()
+            if was_held or self._held_corners_tool_m is not None:
+                self._revision += 1
 
     def clear(self) -> None:
         """Forget everything observed so far."""
@@ -212,6 +255,7 @@ class Mapper:
             self.static.clear()
             self.dynamic.clear()
             self.target_box = None
+            self._held_corners_tool_m = None
             self._revision += 1
 
     def layers_numpy(self) -> tuple[np.ndarray, np.ndarray]:

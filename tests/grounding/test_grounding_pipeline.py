@@ -332,7 +332,7 @@ def test_grounding_config_file_and_its_errors(tmp_path):
 
     shipped = load_grounding_config(Path(__file__).parents[2] / "telekit/config/"
                                     "grounding_follow.yaml")
-    assert shipped == PipelineConfig(**FOLLOW)
+    assert shipped == PipelineConfig(**FOLLOW, hold_target_in_claw=True)  # the map key
     assert load_grounding_config(None) == PipelineConfig()
     bad = tmp_path / "g.yaml"
     bad.write_text("motion_test: deep\n")

@@ -163,3 +163,89 @@ def test_integrating_while_publishing_keeps_versions_increasing(frames):
     final = mapper.publish()
     assert seen == sorted(seen) and final.version > max(seen, default=0)
     assert final.query(np.array([[1.08, 0.25, 0.9]]))[0] < 0
+
+
+# A target carried by the claw: the masks have lost it (no camera has one) while it hangs
+# 25 cm above where it stood; the claw's tool frame moved with it.
+LIFT_M = np.array([0.0, 0.0, 0.25])
+CARRIED = Box(tuple(np.add(TARGET.centre_m, LIFT_M)), TARGET.half_extents_m, rgba=TARGET.rgba)
+WORLD_T_TOOL_AT_CLOSE = np.eye(4)
+WORLD_T_TOOL_AT_CLOSE[:3, 3] = GRASP_WORLD_M + [-0.05, 0.0, 0.0]
+CARRY_TICKS = 4  # image sets while carried (the first views saw free space there)
+
+
+def _carried_points():
+    return _target_interior_points() + LIFT_M
+
+
+@pytest.fixture(scope="module")
+def carried_frames():
+    with Scene((Plane(0.0), TABLE, CARRIED, WALL)) as scene:
+        return render_frames(scene, [look_at(eye, GRASP_WORLD_M + LIFT_M) for eye in EYES])
+
+
+def _carried_tool():
+    world_T_tool = WORLD_T_TOOL_AT_CLOSE.copy()
+    world_T_tool[:3, 3] += LIFT_M
+    return world_T_tool
+
+
+def test_a_target_held_in_the_claw_is_not_fused_where_it_is_carried(frames, carried_frames):
+    """Without the claw, the carried target that no mask covers becomes an obstacle at the
+    claw; held, its box rides with the tool and its pixels only carve free space."""
+    loose = fuse(frames, CONFIG, masks=_masks(frames))
+    for _ in range(CARRY_TICKS):          # no masks: the carried target is fused where it is
+        loose.integrate(carried_frames)
+        loose.release_target()            # (the teleop loop releases a target no mask shows)
+    assert np.all(loose.publish().query(_carried_points()) < 0.03)
+
+    held = fuse(frames, CONFIG, masks=_masks(frames))
+    held.update_claw(WORLD_T_TOOL_AT_CLOSE, closed=True)
+    held.update_claw(_carried_tool(), closed=True)
+    for _ in range(CARRY_TICKS):
+        held.integrate(carried_frames)
+        held.release_target()
+    box = held.target_box
+    assert box is not None and np.all(box.contains(_carried_points()))
+    grid = held.publish()
+    assert np.all(grid.query(_carried_points()) > 0)
+    assert grid.query(np.array([[0.95, 0.15, 0.38]]))[0] < 0.03  # the table is still fused
+    held.set_target_box(None)  # what the static layer holds: no carried target in it
+    assert np.all(held.publish().query(_carried_points()) > 0)
+
+
+def test_the_claw_opening_lets_the_held_target_go(frames, carried_frames):
+    mapper = fuse(frames, CONFIG, masks=_masks(frames))
+    mapper.update_claw(WORLD_T_TOOL_AT_CLOSE, closed=True)
+    mapper.update_claw(_carried_tool(), closed=False)   # set down and let go
+    assert mapper.held_box is None
+    for _ in range(CARRY_TICKS):
+        mapper.integrate(carried_frames)
+        mapper.release_target()
+    assert mapper.target_box is None
+    assert np.all(mapper.publish().query(_carried_points()) < 0.03)
+
+
+def test_the_held_box_is_fixed_in_the_tool_at_the_close(frames):
+    mapper = fuse(frames, CONFIG, masks=_masks(frames))
+    at_close = mapper.target_box
+    mapper.update_claw(WORLD_T_TOOL_AT_CLOSE, closed=True)
+    np.testing.assert_allclose(mapper.held_box.min_world_m, at_close.min_world_m, atol=1e-9)
+    turned = WORLD_T_TOOL_AT_CLOSE.copy()  # a quarter turn about the tool's z axis
+    turned[:3, :3] = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
+    mapper.update_claw(turned, closed=True)
+    size = np.subtract(at_close.max_world_m, at_close.min_world_m)
+    turned_size = np.subtract(mapper.held_box.max_world_m, mapper.held_box.min_world_m)
+    np.testing.assert_allclose(turned_size, size[[1, 0, 2]], atol=1e-9)
+    mapper.set_target_box(None)  # a new box while the claw stays closed is not attached
+    mapper.update_claw(turned, closed=True)
+    np.testing.assert_allclose(np.subtract(mapper.held_box.max_world_m,
+                                           mapper.held_box.min_world_m), turned_size, atol=1e-9)
+
+
+def test_a_claw_that_closes_without_a_target_box_holds_nothing(frames):
+    mapper = fuse(frames, CONFIG)                  # no masks: no target box
+    mapper.update_claw(WORLD_T_TOOL_AT_CLOSE, closed=True)
+    mapper.integrate(frames, _masks(frames))       # a box appears while the claw is closed
+    mapper.update_claw(_carried_tool(), closed=True)
+    assert mapper.held_box is None

@@ -133,3 +133,31 @@ def test_the_accumulated_field_rescues_a_depth_misjudgement_the_static_one_does_
     # the tracked reference sits on {G} while the person's command stays centimetres off
     assert np.linalg.norm(cycle.p_reference_body_m - p_grasp) < 0.015
     assert np.linalg.norm(cycle.p_operator_body_m - p_grasp) > 0.05
+
+
+@pytest.mark.parametrize("hold", [False, True])
+def test_the_loop_tells_the_map_about_the_claw_only_with_hold_target_in_claw(
+        scripted, monkeypatch, tmp_path, hold):
+    from telekit.mapping.mapper import Mapper
+
+    calls = []
+    original = Mapper.update_claw
+
+    def update_claw(self, world_T_tool, closed):
+        calls.append((self.target_box is not None, closed))
+        original(self, world_T_tool, closed)
+
+    monkeypatch.setattr(Mapper, "update_claw", update_claw)
+    config = tmp_path / "grounding.yaml"
+    config.write_text(f"hold_target_in_claw: {str(hold).lower()}\n")
+    script = [(0.0, READY_BODY, "one"), (0.8, READY_BODY, "open_palm"),
+              (2.2, READY_BODY, "closed_fist")]
+    result = run_trial(TrialSpec(condition="full", duration_s=3.6,
+                                 grounding_config=str(config)), operator_frames=scripted(script))
+    if not hold:
+        assert calls == []
+        return
+    closed = [c for _, c in calls]
+    assert len(closed) == int(result.sim_time_s / 0.5) + 1  # every 2 Hz image set
+    # open, then closed from the fist at 2.2 s (the closed claw held nothing: missed grasp)
+    assert closed == sorted(closed) and closed[0] is False and closed[-1] is True
