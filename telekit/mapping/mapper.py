@@ -23,7 +23,12 @@ import numpy as np
 import torch
 
 from telekit.errors import UserError
-from telekit.geometry.camera import PinholeIntrinsics, deproject_mask
+from telekit.geometry.camera import (
+    PinholeIntrinsics,
+    deproject_mask,
+    deproject_pixels,
+    project_points,
+)
 from telekit.geometry.distance_grid import DistanceGrid
 from telekit.geometry.transforms import invert_transform, transform_points
 from telekit.mapping.config import MapperConfig
@@ -70,11 +75,29 @@ def target_box_from_mask(depth_m: np.ndarray, mask: np.ndarray, intrinsics: Pinh
 
 def pixels_in_box(depth_m: np.ndarray, intrinsics: PinholeIntrinsics, world_T_camera: np.ndarray,
                   box: AlignedBox) -> np.ndarray:
-    """(H, W) bool: pixels whose back-projected depth point lies inside the world ``box``."""
+    """(H, W) bool: pixels whose back-projected depth point lies inside the world ``box``.
+
+    Only the pixels within the bounding rectangle of the box's projected corners are tested
+    (a convex box in front of the camera projects inside it; a box reaching behind the camera
+    tests every pixel), so the answer is the same as testing all of them.
+    """
     depth = np.asarray(depth_m, dtype=float)
     inside = np.zeros(depth.shape, dtype=bool)
-    v, u, points = deproject_mask(intrinsics, depth, depth > 0)
-    inside[v, u] = box.contains(transform_points(world_T_camera, points))
+    height, width = depth.shape
+    rows, cols = (0, height), (0, width)
+    corners = transform_points(invert_transform(world_T_camera), box.corners())
+    if np.all(corners[:, 2] > 0):
+        uv = project_points(intrinsics, corners)
+        lo, hi = np.floor(uv.min(axis=0)), np.ceil(uv.max(axis=0)) + 1
+        cols = tuple(int(c) for c in np.clip([lo[0], hi[0]], 0, width))
+        rows = tuple(int(r) for r in np.clip([lo[1], hi[1]], 0, height))
+    if rows[0] >= rows[1] or cols[0] >= cols[1]:
+        return inside
+    window = depth[rows[0]:rows[1], cols[0]:cols[1]]
+    u, v = np.meshgrid(np.arange(*cols), np.arange(*rows))
+    points_world = transform_points(world_T_camera,
+                                    deproject_pixels(intrinsics, np.stack([u, v], -1), window))
+    inside[rows[0]:rows[1], cols[0]:cols[1]] = (window > 0) & box.contains(points_world)
     return inside
 
 

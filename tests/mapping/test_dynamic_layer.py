@@ -6,11 +6,12 @@ import time
 
 import numpy as np
 import pytest
-from mapping_scenes import Box, Plane, Scene, fuse, look_at, render_frames
+from mapping_scenes import TEST_INTRINSICS, Box, Plane, Scene, fuse, look_at, render_frames
 
+from telekit.geometry.camera import deproject_mask
 from telekit.mapping.config import MapperConfig
-from telekit.mapping.esdf import occupancy_from_tsdf
-from telekit.mapping.mapper import MapPublisher
+from telekit.mapping.esdf import AlignedBox, occupancy_from_tsdf
+from telekit.mapping.mapper import MapPublisher, pixels_in_box
 
 TABLE = Box((0.9, 0.0, 0.2), (0.3, 0.35, 0.2))              # top at z = 0.40
 TARGET = Box((0.82, 0.0, 0.47), (0.04, 0.04, 0.07), rgba=(0.9, 0.1, 0.1, 1.0))
@@ -249,3 +250,37 @@ def test_a_claw_that_closes_without_a_target_box_holds_nothing(frames):
     mapper.integrate(frames, _masks(frames))       # a box appears while the claw is closed
     mapper.update_claw(_carried_tool(), closed=True)
     assert mapper.held_box is None
+
+
+def test_pixels_in_box_tests_only_the_box_window_with_the_same_answer():
+    """The projected corners' rectangle bounds the pixels tested; boxes partly behind the
+    camera or outside the view included, the answer equals testing every pixel."""
+    rng = np.random.default_rng(7)
+    k = TEST_INTRINSICS
+    rows, cols = np.mgrid[0:k.height, 0:k.width]
+    rays_camera = np.stack([(cols - k.cx) / k.fx, (rows - k.cy) / k.fy, np.ones(rows.shape)],
+                           -1)
+    inside_counts = []
+    for _ in range(100):
+        centre, half = rng.uniform(-0.8, 0.8, 3) + [0, 0, 0.6], rng.uniform(0.02, 0.4, 3)
+        box = AlignedBox(centre - half, centre + half)
+        direction = rng.normal(size=3)  # looking near the box from 0.1-1.5 m (or inside it)
+        eye = centre + rng.uniform(0.1, 1.5) * direction / np.linalg.norm(direction)
+        world_T_camera = look_at(eye, centre + rng.normal(size=3) * 0.3)
+        # depth: the middle of each ray's stretch through the box where it crosses it (the
+        # box's silhouette, edges included), else random; some pixels invalid
+        origin, rays = world_T_camera[:3, 3], rays_camera @ world_T_camera[:3, :3].T
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t0 = (np.asarray(box.min_world_m) - origin) / rays
+            t1 = (np.asarray(box.max_world_m) - origin) / rays
+        t_in = np.nanmax(np.minimum(t0, t1), -1).clip(0.0)
+        t_out = np.nanmin(np.maximum(t0, t1), -1)
+        depth = np.where(t_out > t_in, (t_in + t_out) / 2, rng.uniform(0.05, 2.0, rows.shape))
+        depth[rng.random(rows.shape) < 0.1] = 0.0
+        v, u, points = deproject_mask(k, depth, depth > 0)
+        every_pixel = np.zeros(depth.shape, bool)
+        every_pixel[v, u] = box.contains(points @ world_T_camera[:3, :3].T
+                                         + world_T_camera[:3, 3])
+        np.testing.assert_array_equal(pixels_in_box(depth, k, world_T_camera, box), every_pixel)
+        inside_counts.append(every_pixel.sum())
+    assert np.count_nonzero(inside_counts) > 60  # most boxes are in view
