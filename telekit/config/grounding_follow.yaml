@@ -3,7 +3,8 @@
 # camera moves away from where it was and four measurements agree on a move of more than
 # 4 cm; a drill pushed 3-4 cm straight away from the camera keeps its silhouette, so {G}
 # stayed behind. And a carried drill that the masks lose must not become an obstacle at
-# the claw (hold_target_in_claw). Only these keys differ from the defaults of PipelineConfig; use it as
+# the claw (hold_target_in_claw). Only these keys differ from the defaults of
+# PipelineConfig; use it as
 #   telekit eval ablation --grounding-config telekit/config/grounding_follow.yaml ...
 #   telekit teleop --sim --task pick --grounding-config telekit/config/grounding_follow.yaml
 motion_test: depth          # reference points must also meet the measured depth (1.5 cm)
