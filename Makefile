@@ -29,7 +29,7 @@ test: $(STAMP)
 lint: $(STAMP)
 	$(VENV)/bin/ruff check telekit cli tests
 
-# every evaluation output the docs cite, into docs/ (about 2 h on 2 cores; scripts/results.sh)
+# every evaluation output the docs cite, into docs/ (about 3.5 h on 2 cores; scripts/results.sh)
 results: $(STAMP)
 	TELEKIT=$(VENV)/bin/telekit scripts/results.sh
 

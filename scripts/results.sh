@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Regenerate every evaluation output that README.md and docs/eval.md cite, in one go.
 #
-#   scripts/results.sh                 # all of it into docs/ (≈ 2 h on 2 cores)
+#   scripts/results.sh                 # all of it into docs/ (≈ 3.5 h on 2 cores)
 #   QUICK=1 OUT=/tmp/r scripts/results.sh   # 1 trial per cell: checks the wiring (≈ 15 min)
 #
 # Environment: OUT (default docs), WORKERS (ablation worker processes, default 2),
@@ -61,6 +61,7 @@ ablation ablation_pf_ray_full50 50 --tasks valve,pick --conditions full --pf acc
 FOLLOW=(--pf accumulated --config telekit/config/control_pf_ray_hold.yaml
   --grounding-config telekit/config/grounding_follow.yaml)
 ablation ablation_pf_follow_full50 50 --tasks pick,valve --conditions full "${FOLLOW[@]}"
+ablation ablation_pf_follow 10 --tasks valve,pick "${FOLLOW[@]}"
 ablation ablation_pf_follow_pick_full50_heldout 50 --tasks pick --conditions full \
   "${FOLLOW[@]}" --seed 100
 ablation ablation_pf_follow_valve_full50_heldout 50 --tasks valve --conditions full \
