@@ -140,11 +140,11 @@ def test_the_loop_tells_the_map_about_the_claw_only_with_hold_target_in_claw(
         scripted, monkeypatch, tmp_path, hold):
     from telekit.mapping.mapper import Mapper
 
-    calls = []
+    states = []  # the claw state passed at each image set
     original = Mapper.update_claw
 
     def update_claw(self, world_T_tool, closed):
-        calls.append((self.target_box is not None, closed))
+        states.append(closed)
         original(self, world_T_tool, closed)
 
     monkeypatch.setattr(Mapper, "update_claw", update_claw)
@@ -155,9 +155,8 @@ def test_the_loop_tells_the_map_about_the_claw_only_with_hold_target_in_claw(
     result = run_trial(TrialSpec(condition="full", duration_s=3.6,
                                  grounding_config=str(config)), operator_frames=scripted(script))
     if not hold:
-        assert calls == []
+        assert states == []
         return
-    closed = [c for _, c in calls]
-    assert len(closed) == int(result.sim_time_s / 0.5) + 1  # every 2 Hz image set
+    assert len(states) == int(result.sim_time_s / 0.5) + 1  # every 2 Hz image set
     # open, then closed from the fist at 2.2 s (the closed claw held nothing: missed grasp)
-    assert closed == sorted(closed) and closed[0] is False and closed[-1] is True
+    assert states == sorted(states) and states[0] is False and states[-1] is True
