@@ -247,15 +247,17 @@ def session(folder: Path, plot_path: Path | None, as_json: bool) -> None:
 @click.option("--seed", type=int, default=0, show_default=True, help="First trial's seed.")
 @click.option("--duration", "duration_s", type=click.FloatRange(min=1.0), default=40.0,
               show_default=True, help="Time limit of a trial (simulated s).")
+@click.option("--threads", type=click.IntRange(min=1), default=1, show_default=True,
+              help="torch CPU threads (count; 1 = what each ablation worker uses).")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON (times in ms and s).")
 def bench_trial_command(tasks: str, condition: str, trials: int, seed: int, duration_s: float,
-                        as_json: bool) -> None:
+                        threads: int, as_json: bool) -> None:
     """Real-time factor of headless trials (simulated s per wall s), CPU s per simulated s,
     and the share of each part of the loop in the wall time, trials run one after the other
-    on one torch thread."""
+    on --threads torch threads."""
     from telekit.eval.bench import bench_trial
 
-    result = bench_trial(_csv(tasks, "--tasks"), condition, trials, seed, duration_s)
+    result = bench_trial(_csv(tasks, "--tasks"), condition, trials, seed, duration_s, threads)
     if as_json:
         click.echo(json.dumps(result))
         return

@@ -328,16 +328,37 @@ class SelfCollisionCost(_SphereCost):
 class WorldCollisionCost(_SphereCost):
     """(iv-b) Σ_spheres smoothed_penetration(ESDF(c) − r − buffer) against the distance field.
 
-    Exact culling: each link's bounding ball is queried first; a link whose ball is provably
-    farther than the activation distance (``TorchDistanceField.lower_bound_body``) costs zero
-    and its spheres are not queried for that state.
+    Exact culling, in two steps; a culled sphere costs exactly zero and is not interpolated:
+
+    1. each link's bounding ball (centre c, radius R) is queried once for a lower bound
+       b = ESDF(c) − √3 R (``TorchDistanceField.lower_bound_body``; −inf where the ball leaves
+       the grid). A sphere of radius r whose centre lies δ from c is provably beyond η when
+       b + √3 (R − δ) − r ≥ η (the interpolated field is √3-Lipschitz inside the grid);
+    2. of the rest, those whose grid cell's samples are all beyond η + r (``distance_body``'s
+       ``cutoff_m``).
+
+    The spheres left are interpolated in one batch; each link's cost is summed over its own
+    spheres, link after link, so the total does not depend on which spheres were culled.
     """
+
+    #: metres added to the bound of step 1 against float round-off (far below any η)
+    _ROUND_OFF_M = 1e-4
 
     def __init__(self, config: WorldCollisionCostConfig, model: RobotModel,
                  device: torch.device, dtype: torch.dtype) -> None:
         super().__init__(model, device, dtype)
         self.config = config
         self._stride = config.horizon_stride
+        _, _, ball_centres, _ = link_bounding_balls(model)
+        link_of, offset = [], []
+        for a, rows in enumerate(self._links):
+            delta = np.linalg.norm(model.spheres.centers_link_m[rows] - ball_centres[a], axis=1)
+            link_of += [a] * len(delta)
+            # step 1: ESDF(c) − √3 δ − r = b + offset
+            offset += list(3 ** 0.5 * (self._bound_radius[a].item() - delta)
+                           - self._radii_m[rows])
+        self._sphere_link = torch.as_tensor(link_of, dtype=torch.long, device=device)
+        self._sphere_offset = self._as_t(offset).view(-1, 1)
 
     def distances(self, p_spheres_body_m: torch.Tensor, world_R_body: torch.Tensor,
                   p_body_world_m: torch.Tensor, field: TorchDistanceField) -> torch.Tensor:
@@ -350,22 +371,25 @@ class WorldCollisionCost(_SphereCost):
         """(M,) unweighted cost of the M states of ``g``, the body posed at (R, p), with
         activation distance η = ``activation_m``."""
         eta = activation_m
-        p, centre = g.p_spheres_body_m, g.p_bounds_body_m
-        bound = field.lower_bound_body(centre, self._bound_radius, world_R_body, p_body_world_m)
-        near_mask = bound < eta  # (L, M)
-        cost = torch.zeros(p.shape[-1], dtype=p.dtype, device=p.device)
-        for a, rows in enumerate(self._links):
-            near = near_mask[a].nonzero()[:, 0]
-            if near.numel() == 0:
-                continue
-            everything = near.numel() > near_mask.shape[1] // 2
-            pn = p[rows] if everything else p[rows].index_select(-1, near)
-            d = field.distance_body(pn, world_R_body, p_body_world_m) - self._radius[rows]
-            value = smoothed_penetration(d, eta).sum(0)
-            if everything:
-                cost += value * near_mask[a]
-            else:
-                cost.index_add_(0, near, value)
+        p, centre = g.p_spheres_body_m, g.p_bounds_body_m  # (S, 3, M), (L, 3, M)
+        n_spheres, _, m = p.shape
+        ball = field.lower_bound_body(centre, self._bound_radius, world_R_body, p_body_world_m)
+        ball = ball.index_select(0, self._sphere_link)  # (S, M) bound of each sphere's ball
+        near = ball + self._sphere_offset < eta + self._ROUND_OFF_M
+        k = near.view(-1).nonzero()[:, 0]  # flat (sphere, state) indices s·M + m
+        sphere = torch.div(k, m, rounding_mode="floor")
+        first = k + 2 * m * sphere  # element (s, 0, m) of the (S, 3, M) centres
+        flat = p.contiguous().view(-1)
+        points = torch.stack([flat.index_select(0, first + j * m) for j in range(3)])[None]
+        radius = self._radius.view(-1).index_select(0, sphere)
+        d = field.distance_body(points, world_R_body, p_body_world_m,
+                                cutoff_m=(radius + eta)[None])[0] - radius
+        penetration = torch.zeros(n_spheres * m, dtype=p.dtype, device=p.device)
+        penetration = penetration.index_copy_(0, k, smoothed_penetration(d, eta)).view(
+            n_spheres, m)
+        cost = torch.zeros(m, dtype=p.dtype, device=p.device)
+        for rows in self._links:
+            cost += penetration[rows].sum(0)
         return cost
 
     def __call__(self, s: RolloutState) -> torch.Tensor:

@@ -1,14 +1,15 @@
 """``telekit bench trial``: how fast a headless trial runs, and where its wall time goes.
 
-Runs seeded trials one after the other in this process (one torch thread, as ``telekit
-teleop`` and the ablation's workers do) and reports, per task, the real-time factor
-(simulated seconds per wall second, > 1 is faster than real time: median, p95 and the slowest
-trial), the process's CPU seconds per simulated second (less sensitive than the wall time to
-other load on the machine; a run in real time on one core needs < 1) and, per part of the
-loop (:data:`telekit.teleop.STAGES`), its share of the wall time, its calls per simulated
-second and the wall time of one call (median and p95). What is in no stage (the task setup,
-the loop's own bookkeeping, the autonomous grasp primitive) is reported as ``other``. There
-is no peer to run beside; the reference is real time itself.
+Runs seeded trials one after the other in this process (one torch thread by default, as
+each of the ablation's workers uses; ``threads=2`` lets one trial use both of 2 cores, with
+the same trajectory) and reports, per task, the real-time factor (simulated seconds per wall
+second, > 1 is faster than real time: median, p95 and the slowest trial), the process's CPU
+seconds per simulated second (less sensitive than the wall time to other load on the machine;
+a run in real time on one core needs < 1) and, per part of the loop
+(:data:`telekit.teleop.STAGES`), its share of the wall time, its calls per simulated second
+and the wall time of one call (median and p95). What is in no stage (the task setup, the
+loop's own bookkeeping, the autonomous grasp primitive) is reported as ``other``. There is no
+peer to run beside; the reference is real time itself.
 """
 
 from __future__ import annotations
@@ -55,12 +56,13 @@ def _task_summary(results) -> dict:
 
 
 def bench_trial(tasks: tuple[str, ...] = ("valve",), condition: str = "full", trials: int = 3,
-                seed: int = 0, duration_s: float = 40.0) -> dict:
-    """Run ``trials`` trials (seeds ``seed`` …) per task; real-time factor and stage times."""
+                seed: int = 0, duration_s: float = 40.0, threads: int = 1) -> dict:
+    """Run ``trials`` trials (seeds ``seed`` …) per task on ``threads`` torch threads;
+    real-time factor and stage times."""
     check_trial_names(tasks, (condition,), "--condition")
-    if trials < 1:
-        raise UserError("--trials must be ≥ 1")
-    torch.set_num_threads(1)
+    if trials < 1 or threads < 1:
+        raise UserError("--trials and --threads must be ≥ 1")
+    torch.set_num_threads(threads)
     summary = {}
     for task in tasks:
         results = [run_trial(TrialSpec(task=task, condition=condition, seed=seed + k,

@@ -58,7 +58,13 @@ class TorchDistanceField:
                 for iz in (lower[2], upper[2]):
                     corners.append(self.sdf_m[ix][:, iy][:, :, iz])
         cells = [max(n - 1, 1) for n in shape]
-        object.__setattr__(self, "_packed", torch.stack(corners).reshape(8, -1))  # (8, cells)
+        packed = torch.stack(corners).reshape(8, -1)
+        object.__setattr__(self, "_packed", packed)  # (8, cells)
+        object.__setattr__(self, "_cell_min", packed.amin(0))  # (cells,) for cutoffs
+        # a float trilinear value may undershoot its smallest sample by a few units of round-off
+        scale = float(packed.abs().max()) if packed.numel() else 0.0
+        object.__setattr__(self, "_round_off_m", 64 * torch.finfo(packed.dtype).eps
+                           * max(scale, 1.0))
         # cell indices are computed in the field's float dtype (int64 arithmetic is several
         # times slower on a CPU); exact while the count of cells fits the mantissa
         exact = round(2 / torch.finfo(self.sdf_m.dtype).eps)  # 2^24 for float32
@@ -108,13 +114,31 @@ class TorchDistanceField:
         return d, grad
 
     def distance_body(self, points_body_m: torch.Tensor, world_R_body: torch.Tensor,
-                      p_body_world_m: torch.Tensor) -> torch.Tensor:
+                      p_body_world_m: torch.Tensor, cutoff_m: torch.Tensor | None = None
+                      ) -> torch.Tensor:
         """Trilinear signed distance (S, M) at batch-last (S, 3, M) points given in a frame
-        posed at (R, p) in the world (the controller's layout: contiguous (S, M) planes)."""
+        posed at (R, p) in the world (the controller's layout: contiguous (S, M) planes).
+
+        With ``cutoff_m`` ((S, 1) or broadcastable): a point whose distance provably exceeds
+        its cutoff reads +inf instead and its trilinear interpolation is skipped. The proof is
+        the smallest of its cell's 8 samples (a trilinear value is never below them), so the
+        other points' values are exactly those without the cutoff.
+        """
         g = self._index_planes(points_body_m, world_R_body, p_body_world_m)
-        c, (tx, ty, tz), outside = self._cells_of(g.reshape(3, -1))
-        return self._trilinear(c, tx, ty, tz).masked_fill_(outside, self.outside_m).view(
-            g.shape[1:])
+        clamped, i0, cell, outside = self._cell_index(g.reshape(3, -1))
+        if cutoff_m is None:
+            c = self._packed.index_select(1, cell)
+            t = clamped - i0
+            return self._trilinear(c, *t).masked_fill_(outside, self.outside_m).view(
+                g.shape[1:])
+        bound = self._cell_min.index_select(0, cell).masked_fill_(outside, self.outside_m)
+        cutoff = torch.as_tensor(cutoff_m, dtype=bound.dtype, device=bound.device)
+        keep = (bound.view(g.shape[1:]) <= cutoff + self._round_off_m).view(-1).nonzero()[:, 0]
+        t = clamped.index_select(1, keep) - i0.index_select(1, keep)
+        exact = self._trilinear(self._packed.index_select(1, cell.index_select(0, keep)), *t)
+        exact.masked_fill_(outside.index_select(0, keep), self.outside_m)
+        out = torch.full((bound.numel(),), torch.inf, dtype=bound.dtype, device=bound.device)
+        return out.index_copy_(0, keep, exact).view(g.shape[1:])
 
     def lower_bound_body(self, centres_body_m: torch.Tensor, radii_m: torch.Tensor,
                          world_R_body: torch.Tensor, p_body_world_m: torch.Tensor
@@ -156,18 +180,25 @@ class TorchDistanceField:
         g = ((points.reshape(-1, 3) - self.origin_world_m) / self.voxel_size_m).T
         return g, points.shape[:-1]
 
-    def _cells_of(self, g: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        """Corner samples (8, N), offsets in the cell (3, N) and outside mask (N,) of (3, N)
-        grid index coordinates.
+    def _cell_index(self, g: torch.Tensor
+                    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+        """Clamped coordinates (3, N), lower cell corner (3, N), cell index (N,) and outside
+        mask (N,) of (3, N) grid index coordinates.
 
-        Points are clamped into the sample box first, so every offset lies in [0, 1]; a point
-        is outside when clamping moved it (by more than round-off at the faces).
+        Points are clamped into the sample box first, so every offset (clamped − corner) lies
+        in [0, 1]; a point is outside when clamping moved it (by more than round-off at the
+        faces).
         """
         clamped = torch.minimum(g.clamp(min=0), self._upper.view(3, 1))
         i0 = torch.minimum(clamped.floor(), self._upper_cell.view(3, 1))
-        t = clamped - i0
         strides = self._cell_strides
         cell = (i0[0] * strides[0] + i0[1] * strides[1] + i0[2]).long()
         moved = (g - clamped).abs()
         outside = moved[0] + moved[1] + moved[2] > 1e-6
-        return self._packed.index_select(1, cell), t, outside
+        return clamped, i0, cell, outside
+
+    def _cells_of(self, g: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """Corner samples (8, N), offsets in the cell (3, N) and outside mask (N,) of (3, N)
+        grid index coordinates."""
+        clamped, i0, cell, outside = self._cell_index(g)
+        return self._packed.index_select(1, cell), clamped - i0, outside

@@ -129,3 +129,25 @@ def test_grid_too_large_for_float_cell_indices_is_refused():
     grid = _grid(shape=(20, 20, 20))  # 19³ = 6859 cells > 2048, the float16 limit
     with pytest.raises(ValueError, match="too large for torch.float16"):
         TorchDistanceField.from_grid(grid, dtype=torch.float16)
+
+
+@pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
+def test_cutoff_skips_only_points_provably_beyond_it(dtype):
+    axes = [np.arange(-0.5, 0.51, 0.05)] * 3  # a ball of 0.1 m at the origin
+    centres = np.stack(np.meshgrid(*axes, indexing="ij"), -1)
+    grid = DistanceGrid(sdf_m=(np.linalg.norm(centres, axis=-1) - 0.1).astype(np.float32),
+                        origin_world_m=(-0.5, -0.5, -0.5), voxel_size_m=0.05, outside_m=0.8)
+    field = TorchDistanceField.from_grid(grid, dtype=dtype)
+    rng = np.random.default_rng(7)  # (S, 3, M) points, some off the grid (outside_m)
+    points = torch.as_tensor(rng.uniform(-0.55, 0.55, (3, 3, 400)), dtype=dtype)
+    eye, zero = torch.eye(3, dtype=dtype), torch.zeros(3, dtype=dtype)
+    exact = field.distance_body(points, eye, zero)
+    cutoff = torch.tensor([[0.0], [0.15], [0.9]], dtype=dtype)  # one per row of points
+    cut = field.distance_body(points, eye, zero, cutoff_m=cutoff)
+    skipped = torch.isinf(cut)
+    assert torch.equal(cut[~skipped], exact[~skipped])  # bit for bit
+    assert torch.all(exact[skipped] > cutoff.expand_as(exact)[skipped])
+    # the skip is decided per cell: it catches the points a voxel or more beyond the cutoff
+    far = exact > cutoff + 0.1
+    assert skipped[far].all() and skipped[0].float().mean() > 0.5
+    assert not skipped[2].any()  # nothing on the grid reaches 0.9 m, off it reads 0.8

@@ -33,6 +33,16 @@ def test_same_seed_same_trajectory():
     assert a.events == b.events
 
 
+def test_the_trajectory_does_not_depend_on_the_torch_thread_count():
+    spec = TrialSpec(task="pick", condition="full", seed=2, duration_s=3.0)  # live map
+    one = run_trial(spec)
+    torch.set_num_threads(2)  # the fixture restores the count
+    two = run_trial(spec)
+    q_one = np.array([c.q_rad for c in one.log.cycles])
+    np.testing.assert_array_equal(q_one, np.array([c.q_rad for c in two.log.cycles]))
+    assert np.ptp(q_one, axis=0).max() > 0.05  # the arm moved
+
+
 def test_operator_leaving_the_view_makes_the_arm_hold(scripted):
     reach = [(0.0, READY_BODY, "one"), (3.0, READY_BODY + [0.15, 0.2, 0.05], "none")]
     operator = scripted(reach, vanish_after_s=1.5)
