@@ -248,7 +248,9 @@ def session(folder: Path, plot_path: Path | None, as_json: bool) -> None:
 @click.option("--duration", "duration_s", type=click.FloatRange(min=1.0), default=40.0,
               show_default=True, help="Time limit of a trial (simulated s).")
 @click.option("--threads", type=click.IntRange(min=1), default=1, show_default=True,
-              help="torch CPU threads (count; 1 = what each ablation worker uses).")
+              help="torch CPU threads (count; 1 = what teleop and each ablation worker use). "
+                   "The trajectory is the same for any count; more than 1 pays only with "
+                   "OMP_WAIT_POLICY=ACTIVE on otherwise idle cores (docs/control.md).")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON (times in ms and s).")
 def bench_trial_command(tasks: str, condition: str, trials: int, seed: int, duration_s: float,
                         threads: int, as_json: bool) -> None:

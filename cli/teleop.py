@@ -97,9 +97,6 @@ def _operator_source(spec: str, depth_constant: float | None):
               help="Seeds scene jitter, the operator's errors and all noise.")
 @click.option("--depth-constant", type=float, default=None,
               help="Metres: constant depth for an RGB-only operator camera (debugging).")
-@click.option("--threads", type=click.IntRange(min=1), default=1, show_default=True,
-              help="torch CPU threads of the controller (count). A simulated trial's "
-                   "trajectory is the same for any count; 2 on 2 cores runs it faster.")
 @click.option("--gui", is_flag=True, help="Open the PyBullet window (needs a display).")
 @click.option("--record", "record_dir", type=click.Path(file_okay=False, path_type=Path),
               default=None, help="Folder for the session files (cycles.csv, events.json, "
@@ -113,7 +110,7 @@ def teleop(ctx: click.Context, use_sim: bool, use_spot: bool, hostname: str | No
            pf: str, controller_config: str | None, grounding_config: str | None,
            autonomous: bool, map_source: str,
            duration_s: float, seed: int,
-           depth_constant: float | None, threads: int, gui: bool, record_dir: Path | None,
+           depth_constant: float | None, gui: bool, record_dir: Path | None,
            as_json: bool) -> None:
     """Teleoperate the arm: operator → grounding → map → potential field → MPPI → robot.
 
@@ -123,7 +120,7 @@ def teleop(ctx: click.Context, use_sim: bool, use_spot: bool, hostname: str | No
     """
     import torch
 
-    torch.set_num_threads(threads)
+    torch.set_num_threads(1)
     if use_sim == use_spot:
         raise UserError("give exactly one of --sim and --spot")
     _reject_other_backends_options(ctx, _SIM_ONLY if use_spot else _SPOT_ONLY,
