@@ -49,7 +49,9 @@ class TeleopConfig:
         perception_hz: robot cameras → masks → map integration and ESDF publish (paper: 2 Hz).
         operator_timeout_s: no tracked operator for longer than this → hold.
         autonomous_grasp_distance_m: in autonomous mode, hand over to the grasp primitive once
-            the tool is this close to {G} ...
+            the tool is this close to {G} (the grasp service's own stand-off: it makes the
+            pre-grasp and the final approach itself; the simulated service's ``pregrasp_m``)
+            ...
         autonomous_grasp_timeout_s: ... or after this long tracking {G}.
         prompt: the free-text target; None = no grounding, no assistance.
     """
@@ -58,7 +60,7 @@ class TeleopConfig:
     operator_hz: float = 30.0
     perception_hz: float = 2.0
     operator_timeout_s: float = 0.5
-    autonomous_grasp_distance_m: float = 0.03
+    autonomous_grasp_distance_m: float = 0.10
     autonomous_grasp_timeout_s: float = 8.0
     prompt: str | None = None
 
