@@ -71,7 +71,11 @@ def test_world_collision_culling_is_exact(setup):
     eye, zero = torch.eye(3, dtype=torch.float64), torch.zeros(3, dtype=torch.float64)
     ours = cost.state_cost(kin.sphere_states(fk.body_R_link[links], fk.p_link_body_m[links]),
                            eye, zero, field, 0.10)
-    dense = smoothed_penetration(cost.distances(fk.p_spheres_body_m, eye, zero, field),
-                                 0.10).sum(0)
-    torch.testing.assert_close(ours, dense)
-    assert (dense > 0).float().mean() > 0.05
+    every = smoothed_penetration(cost.distances(fk.p_spheres_body_m, eye, zero, field), 0.10)
+    torch.testing.assert_close(ours, every.sum(0))
+    assert (every.sum(0) > 0).float().mean() > 0.05
+    per_link = torch.zeros_like(ours)  # the same sums in the same order: bit for bit
+    for rows in cost._links:
+        per_link += every[rows].sum(0)
+    assert torch.equal(ours, per_link)
+    assert (every == 0).float().mean() > 0.5  # most sphere states cost 0: culling has work
