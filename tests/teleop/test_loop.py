@@ -170,3 +170,23 @@ def test_the_loop_tells_the_map_about_the_claw_only_with_hold_target_in_claw(
     assert len(states) == int(result.sim_time_s / 0.5) + 1  # every 2 Hz image set
     # open, then closed from the fist at 2.2 s (the closed claw held nothing: missed grasp)
     assert states == sorted(states) and states[0] is False and states[-1] is True
+
+
+def test_jaws_the_grasp_service_closed_around_the_drill_count_as_closed(monkeypatch):
+    """The service leaves the jaws around the 6 cm grip 62 % open: the loop must still take
+    the claw for closed, or the person's Open Palm never releases the drill."""
+    from telekit.teleop import TeleopLoop
+
+    seen = []
+    handover = TeleopLoop._autonomous_handover
+
+    def recorded(self, now, p_tool_world):
+        handover(self, now, p_tool_world)
+        if not seen and any("autonomous grasp: holding" in e for _, e in self.log.events):
+            seen.append((self.robot.joint_state().gripper_open_fraction, self._gripper_command))
+
+    monkeypatch.setattr(TeleopLoop, "_autonomous_handover", recorded)
+    run_trial(TrialSpec(task="pick", condition="autonomous", seed=4, duration_s=9.5))
+    opening, command = seen[0]
+    assert 0.5 < opening < 0.9  # what the old 0.5 threshold took for open
+    assert command == 0.0
