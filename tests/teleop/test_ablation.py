@@ -159,12 +159,27 @@ def test_reduced_ablation_runs_in_worker_processes(tmp_path):
     assert (tmp_path / "ablation.png").is_file() and (tmp_path / "trials.json").is_file()
 
 
+def _start_local_ray(ray, monkeypatch) -> None:
+    """A one-CPU local Ray instance. Its first start after a fresh install reads Ray's server
+    binaries from a cold disk and can overrun Ray's 30 s start-up waits: wait longer for the
+    GCS port and try once more."""
+    monkeypatch.setenv("RAY_gcs_server_port_wait_time_s", "120")
+    for attempt in range(2):
+        try:
+            ray.init(num_cpus=1, include_dashboard=False, log_to_driver=False)
+            return
+        except Exception:  # Ray raises RuntimeError or a bare Exception on a slow start
+            ray.shutdown()
+            if attempt == 1:
+                raise
+
+
 @pytest.mark.sim
-def test_ablation_on_a_local_ray_instance_matches_the_local_run():
+def test_ablation_on_a_local_ray_instance_matches_the_local_run(monkeypatch):
     ray = pytest.importorskip("ray")  # the dev install has it (`telekit[cluster]` for users)
     plan = AblationPlan(trials=1, tasks=("valve",), conditions=("full",), duration_s=2.0,
                         map_source="truth")
-    ray.init(num_cpus=1, include_dashboard=False, log_to_driver=False)
+    _start_local_ray(ray, monkeypatch)
     try:
         on_ray = run_ablation(plan, ray_address="auto")
     finally:
