@@ -262,11 +262,9 @@ class TeleopLoop:
         self.log.event(self.robot.now_s(), f"autonomous grasp: {result.reason}")
         # the primitive moved the claw itself: an Open Palm must now release what it holds.
         # (Its result is not used: the simulated service reports a miss when the jaws have
-        # not yet taken hold at its last step, and the grasp may still complete.) The claw is
-        # closed below the controller's open fraction, as the controller reads it: jaws
-        # around the drill's 6 cm grip stand 62 % open.
-        opening = self.robot.joint_state().gripper_open_fraction
-        closed = opening < self.controller.config.assist.claw_open_fraction
+        # not yet taken hold at its last step, and the grasp may still complete.) Closed or
+        # open as the controller reads it.
+        closed = not self.controller.claw_is_open(self.robot.joint_state().gripper_open_fraction)
         self.tracker.set_gripper("closed" if closed else "open")
         self._gripper_command = 0.0 if closed else 1.0
         self.controller.reset()

@@ -156,6 +156,12 @@ class ArmController:
             self._assist.reset()
         self._mode = mode
 
+    def claw_is_open(self, gripper_open_fraction: float) -> bool:
+        """The claw counts as open at ``assist.claw_open_fraction`` or more; below it, it is
+        closing or closed, on nothing or on an object (jaws around the drill's 6 cm grip
+        stand 62 % open)."""
+        return gripper_open_fraction >= self.config.assist.claw_open_fraction
+
     def reset(self) -> None:
         """Forget the plan (e.g. after the robot was moved by something else)."""
         self.mppi.reset()
@@ -178,7 +184,7 @@ class ArmController:
         if age > self.config.safety.max_field_age_s:
             return self._hold(f"distance field is {age:.2f} s old (limit "
                               f"{self.config.safety.max_field_age_s:.2f} s)", q, now_s)
-        claw_open = joint_state.gripper_open_fraction >= self.config.assist.claw_open_fraction
+        claw_open = self.claw_is_open(joint_state.gripper_open_fraction)
         body_T_tool = self.model.body_T_link(q)[self.model.tool_link]  # once per cycle
         if not claw_open:
             self._p_tool_closed_body = body_T_tool[:3, 3].copy()

@@ -204,7 +204,8 @@ class _SphereCost:
         self._radii_m = spheres.radii_m + spheres.buffer_m
         self._as_t = lambda a: torch.as_tensor(np.asarray(a), dtype=dtype, device=device)
         self._radius = self._as_t(self._radii_m).view(-1, 1)
-        self._arm_links, self._links, _, bounds = link_bounding_balls(model)
+        self._arm_links, self._links, self._bound_centres_link_m, bounds = \
+            link_bounding_balls(model)
         self._bound_radius = self._as_t(bounds)  # (L,)
 
 
@@ -349,10 +350,10 @@ class WorldCollisionCost(_SphereCost):
         super().__init__(model, device, dtype)
         self.config = config
         self._stride = config.horizon_stride
-        _, _, ball_centres, _ = link_bounding_balls(model)
         link_of, offset = [], []
         for a, rows in enumerate(self._links):
-            delta = np.linalg.norm(model.spheres.centers_link_m[rows] - ball_centres[a], axis=1)
+            delta = np.linalg.norm(model.spheres.centers_link_m[rows]
+                                   - self._bound_centres_link_m[a], axis=1)
             link_of += [a] * len(delta)
             # step 1: ESDF(c) − √3 δ − r = b + offset
             offset += list(3 ** 0.5 * (self._bound_radius[a].item() - delta)

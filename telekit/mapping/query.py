@@ -125,12 +125,11 @@ class TorchDistanceField:
         other points' values are exactly those without the cutoff.
         """
         g = self._index_planes(points_body_m, world_R_body, p_body_world_m)
-        clamped, i0, cell, outside = self._cell_index(g.reshape(3, -1))
         if cutoff_m is None:
-            c = self._packed.index_select(1, cell)
-            t = clamped - i0
+            c, t, outside = self._cells_of(g.reshape(3, -1))
             return self._trilinear(c, *t).masked_fill_(outside, self.outside_m).view(
                 g.shape[1:])
+        clamped, i0, cell, outside = self._cell_index(g.reshape(3, -1))
         bound = self._cell_min.index_select(0, cell).masked_fill_(outside, self.outside_m)
         cutoff = torch.as_tensor(cutoff_m, dtype=bound.dtype, device=bound.device)
         keep = (bound.view(g.shape[1:]) <= cutoff + self._round_off_m).view(-1).nonzero()[:, 0]
