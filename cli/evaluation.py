@@ -21,9 +21,11 @@ PAPER_TABLE = {  # Table I of the paper, 5 trials per cell: (valve, pick)
 
 #: the reading of Eq. (pf) (telekit.control.assist), shared with ``telekit teleop --sim``
 PF_OPTION = click.option(
-    "--pf", type=click.Choice(["static", "accumulated"]), default="static", show_default=True,
-    help="Reading of Eq. (pf): one blend of the operator's command per cycle, or applied every "
-         "cycle to the tracked reference (docs/control.md).")
+    "--pf", type=click.Choice(["static", "accumulated"]), default="accumulated",
+    show_default=True,
+    help="Reading of Eq. (pf): applied every cycle to the tracked reference, or one blend of "
+         "the operator's command per cycle (docs/control.md); it overrides the controller "
+         "YAML's assist.accumulate.")
 
 
 #: a controller YAML in place of the shipped one, shared with ``telekit teleop``

@@ -44,13 +44,22 @@ costs:
     horizon_stride: 2
     approach_activation_m: 0.05   # η while the tool is within approach_radius_m of {G}
     approach_radius_m: 0.4
+    approach_when_holding: true   # η = approach_activation_m also while the claw holds an object
+    holding_open_fraction: 0.05   # ... (closed, jaws more than 5 % open) and just after
   terminal:
     weight_velocity: 10.0
-assist:                     # Eq. (pf)
+assist:                     # Eq. (pf), the accumulated reading (docs/control.md)
   activation_radius_m: 0.4
   k_att: 0.2
-  accumulate: false         # true: Eq. (pf) every cycle on the tracked reference (docs/control.md)
+  accumulate: true          # Eq. (pf) every cycle on the tracked reference; false: one static
+                            # blend of the operator's command per cycle (the CLI's --pf)
   claw_open_fraction: 0.9   # the field draws the claw in only while it is open
+  grasp_inset_m: 0.02       # the grasp point 2 cm behind {G} along {G}'s z axis (inside the part)
+  grasp_point_tool_m: [-0.01, 0.0, 0.023]  # ... 1 cm inside the tips, 2.3 cm toward the finger
+  funnel_standoff_m: 0.10   # stand back along the approach axis while off the approach line ...
+  funnel_slope: 3.0         # ... by 3 x the lateral offset
+  max_draw_speed_m_s: 0.1   # the field moves the reference at most this fast
+  max_roll_error_rad: 0.2   # and only once the claw is turned for the grasp
 safety:
   cycle_budget_s: 0.02      # over budget: execute the previous plan shifted by one step
   max_field_age_s: 2.0

@@ -102,10 +102,13 @@ class WorldCollisionCostConfig:
     #: for the claw to reach a target standing on its support (the support stays an obstacle)
     approach_activation_m: float = 0.05
     approach_radius_m: float = 0.4
-    #: also use ``approach_activation_m`` while the claw is closed (carrying an object down
+    #: also use ``approach_activation_m`` while the claw holds an object (carrying it down
     #: onto a support: with η = 0.10 the claw stops ~10 cm above the place box) and, after it
-    #: opened, while the tool is within ``approach_radius_m`` of where it was last closed
-    approach_when_closed: bool = False
+    #: opened, while the tool is within ``approach_radius_m`` of where it last held one
+    approach_when_holding: bool = True
+    #: the claw holds an object while it is closed (below ``assist.claw_open_fraction``) with
+    #: its jaws more than this open fraction apart; an empty closed claw keeps η = activation_m
+    holding_open_fraction: float = 0.05
 
 
 @dataclass(frozen=True)
@@ -137,25 +140,25 @@ class AssistConfig:
     k_att: float = 0.2  #: attraction gain, 0 < k_att < 1 (paper)
     #: apply Eq. (pf) every cycle to the tracked reference (``AccumulatedField``); False: one
     #: static blend of the operator's command per cycle (``potential_field``)
-    accumulate: bool = False
+    accumulate: bool = True
     #: the claw counts as open (the field may draw it in) above this open fraction
     claw_open_fraction: float = 0.9
     #: accumulated reading: the grasp point lies this far behind {G} along {G}'s z axis (the
     #: grounding camera's ray through the surface point): inside the part, not on its face
-    grasp_inset_m: float = 0.0
+    grasp_inset_m: float = 0.02
     #: accumulated reading: where the grasp point should lie in the tool frame when the claw
     #: closes (x_tool forward along the approach, z_tool toward the finger); 0 = at the tool point
-    grasp_point_tool_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    grasp_point_tool_m: tuple[float, float, float] = (-0.01, 0.0, 0.023)
     #: accumulated reading: the most the attractor stands back along the approach axis while
     #: the claw is off the approach line (0 = straight at the goal), and how fast it slides in
-    funnel_standoff_m: float = 0.0
-    funnel_slope: float = 2.0  #: stand-off per metre of lateral offset
+    funnel_standoff_m: float = 0.10
+    funnel_slope: float = 3.0  #: stand-off per metre of lateral offset
     #: accumulated reading: the most the field moves the reference per second (m/s; .inf:
     #: unbounded, k_att of the remaining offset every cycle)
-    max_draw_speed_m_s: float = float("inf")
+    max_draw_speed_m_s: float = 0.1
     #: accumulated reading: the field draws the claw in only while its roll is within this of
     #: the tracked φ (rad; .inf: always)
-    max_roll_error_rad: float = float("inf")
+    max_roll_error_rad: float = 0.2
 
 
 @dataclass(frozen=True)

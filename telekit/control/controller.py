@@ -108,8 +108,8 @@ class ArmController:
         self._last_tracked: np.ndarray | None = None
         self._last_command: tuple[np.ndarray, np.ndarray] | None = None
         self._last_valid_q: np.ndarray | None = None
-        #: tool position (body) in the last cycle the claw was closed
-        self._p_tool_closed_body: np.ndarray | None = None
+        #: tool position (body) in the last cycle the claw held an object
+        self._p_tool_held_body: np.ndarray | None = None
         self.set_body_pose(np.eye(4) if world_T_body is None else world_T_body)
 
     # ------------------------------------------------------------------ inputs
@@ -186,8 +186,10 @@ class ArmController:
                               f"{self.config.safety.max_field_age_s:.2f} s)", q, now_s)
         claw_open = self.claw_is_open(joint_state.gripper_open_fraction)
         body_T_tool = self.model.body_T_link(q)[self.model.tool_link]  # once per cycle
-        if not claw_open:
-            self._p_tool_closed_body = body_T_tool[:3, 3].copy()
+        holding = not claw_open and (joint_state.gripper_open_fraction
+                                     > self.config.costs.world_collision.holding_open_fraction)
+        if holding:
+            self._p_tool_held_body = body_T_tool[:3, 3].copy()
         target, reason = self._tracked_reference(now_s, claw_open, body_T_tool)
         if target is None:
             return self._hold(reason, q, now_s)
@@ -200,7 +202,7 @@ class ArmController:
             gripper_rad=joint_state.gripper_open_fraction * self.rollout.gripper_lower_rad,
             world_R_body=t(self._world_T_body[:3, :3]), p_body_world_m=t(self._world_T_body[:3, 3]),
             field=self._field,
-            world_activation_m=self._world_activation(body_T_tool[:3, 3], claw_open))
+            world_activation_m=self._world_activation(body_T_tool[:3, 3], holding))
         previous_plan = self.mppi.mean.clone()  # last cycle's plan, already shifted
         start = time.perf_counter()
         self.mppi.optimize()
@@ -233,17 +235,18 @@ class ArmController:
             return None
         return transform_points(invert_transform(self._world_T_body), self._p_grasp_world)
 
-    def _world_activation(self, p_tool_body_m: np.ndarray, claw_open: bool) -> float:
+    def _world_activation(self, p_tool_body_m: np.ndarray, holding: bool) -> float:
         """World-collision η: the approach value while the tool is near the grasp frame (and,
-        with ``approach_when_closed``, while the claw is closed and, after it opened, while
-        the tool is within ``approach_radius_m`` of where it was last closed: a released
-        object is not struck by the claw rising to the wider margin)."""
+        with ``approach_when_holding``, while the claw holds an object and, after it opened,
+        while the tool is within ``approach_radius_m`` of where it last held one: a released
+        object is not struck by the claw rising to the wider margin). An empty closed claw
+        away from {G} keeps the full margin."""
         config = self.config.costs.world_collision
-        if config.approach_when_closed:
-            if not claw_open:
+        if config.approach_when_holding:
+            if holding:
                 return config.approach_activation_m
-            if self._p_tool_closed_body is not None and np.linalg.norm(
-                    p_tool_body_m - self._p_tool_closed_body) <= config.approach_radius_m:
+            if self._p_tool_held_body is not None and np.linalg.norm(
+                    p_tool_body_m - self._p_tool_held_body) <= config.approach_radius_m:
                 return config.approach_activation_m
         p_grasp = self._p_grasp_body()
         if p_grasp is None:

@@ -31,7 +31,7 @@ class AblationPlan:
     seed: int = 0
     duration_s: float = 60.0
     map_source: str = "live"
-    pf: str = "static"
+    pf: str = "accumulated"
     controller_config: str | None = None  #: controller YAML (None: the shipped one)
     grounding_config: str | None = None  #: grounding YAML (None: the defaults)
 

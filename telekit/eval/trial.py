@@ -90,7 +90,7 @@ class TrialSpec:
     depth_noise_m: float = 0.01
     jitter: bool = True
     smoother: str = "ema"
-    pf: str = "static"
+    pf: str = "accumulated"
     controller_config: str | None = None
     grounding_config: str | None = None
 

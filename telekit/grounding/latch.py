@@ -26,7 +26,7 @@ class LatchConfig:
             4 ≈ 1.6–2 s of evidence).
     """
 
-    move_threshold_m: float = 0.04
+    move_threshold_m: float = 0.015
     consecutive: int = 4
 
 

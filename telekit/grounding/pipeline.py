@@ -106,8 +106,8 @@ class PipelineConfig:
     aabb_margin_m: float = 0.03
     latch: LatchConfig = field(default_factory=LatchConfig)
     seed: SeedConfig = field(default_factory=SeedConfig)
-    motion_test: str = "silhouette"
-    hold_target_in_claw: bool = False
+    motion_test: str = "depth"
+    hold_target_in_claw: bool = True
 
     def __post_init__(self) -> None:
         if self.motion_test not in MOTION_TESTS:

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import torch
 
-from telekit.control.config import ControllerConfig
+from telekit.control.config import DEFAULT_CONFIG_PATH, ControllerConfig, load_controller_config
 from telekit.geometry.distance_grid import DistanceGrid
 
 
@@ -19,8 +19,10 @@ def _threads():
 
 
 def _small_config(particles: int = 48, horizon: int = 8, **safety) -> ControllerConfig:
-    """A cheap controller for logic tests (the wall-time budget is off unless given)."""
-    base = ControllerConfig()
+    """A cheap controller for logic tests (the wall-time budget is off unless given), on
+    ``control_static.yaml``: the paper's plain Eq. (pf), static reading, so each test switches
+    on the refinement it is about."""
+    base = load_controller_config(DEFAULT_CONFIG_PATH.parent / "control_static.yaml")
     safety = {"cycle_budget_s": None} | safety
     return base.replace(mppi=dataclasses.replace(base.mppi, particles=particles, horizon=horizon),
                         safety=dataclasses.replace(base.safety, **safety))

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -9,9 +11,18 @@ from telekit.control.assist import AccumulatedField, potential_field
 from telekit.control.config import AssistConfig
 
 
+def plain_assist(**changes) -> AssistConfig:
+    """Eq. (pf) with only the asked-for refinements of the accumulated reading (the shipped
+    defaults switch them all on), so each test sees one mechanism."""
+    return dataclasses.replace(AssistConfig(grasp_inset_m=0.0, grasp_point_tool_m=(0.0, 0.0, 0.0),
+                                            funnel_standoff_m=0.0, funnel_slope=2.0,
+                                            max_draw_speed_m_s=float("inf"),
+                                            max_roll_error_rad=float("inf")), **changes)
+
+
 def test_inside_radius_moves_k_att_toward_target():
     p_t, p_g = np.array([0.5, 0.0, 0.3]), np.array([0.7, 0.1, 0.3])
-    out = potential_field(p_t, p_g, AssistConfig(activation_radius_m=0.4, k_att=0.2))
+    out = potential_field(p_t, p_g, plain_assist(activation_radius_m=0.4, k_att=0.2))
     np.testing.assert_allclose(out, p_t + 0.2 * (p_g - p_t))
 
 
@@ -30,7 +41,7 @@ def test_no_grasp_frame_passes_reference_through():
 
 def test_operator_can_always_pull_away():
     rng = np.random.default_rng(0)
-    config = AssistConfig()
+    config = plain_assist()
     p_g = np.array([0.8, 0.0, 0.4])
     for _ in range(2000):
         p_t = p_g + rng.uniform(-0.6, 0.6, size=3)
@@ -51,7 +62,7 @@ def _run(field, commands, p_g, claw_open=True):
 
 
 def test_accumulated_field_converges_onto_the_target_while_the_command_stays_offset():
-    field = AccumulatedField(AssistConfig(activation_radius_m=0.4, k_att=0.2))
+    field = AccumulatedField(plain_assist(activation_radius_m=0.4, k_att=0.2))
     p_g = np.array([0.8, 0.0, 0.4])
     p_t = p_g + [-0.05, 0.02, 0.03]  # a person misjudging the target by 6 cm, holding still
     out = _run(field, [p_t] * 60, p_g)
@@ -63,7 +74,7 @@ def test_accumulated_field_converges_onto_the_target_while_the_command_stays_off
 
 
 def test_accumulated_field_passes_the_operators_motion_and_releases_outside_the_radius():
-    config = AssistConfig(activation_radius_m=0.4, k_att=0.2)
+    config = plain_assist(activation_radius_m=0.4, k_att=0.2)
     field = AccumulatedField(config)
     p_g = np.zeros(3)
     _run(field, [np.array([0.1, 0.0, 0.0])] * 80, p_g)  # converged: the offset is −0.1 m in x
@@ -78,7 +89,7 @@ def test_accumulated_field_passes_the_operators_motion_and_releases_outside_the_
 
 
 def test_accumulated_field_holds_its_offset_while_the_claw_is_closed_and_after_a_release():
-    field = AccumulatedField(AssistConfig())
+    field = AccumulatedField(plain_assist())
     p_g = np.zeros(3)
     p_t = np.array([0.05, 0.0, 0.0])
     _run(field, [p_t] * 40, p_g)
@@ -95,10 +106,10 @@ def test_accumulated_field_holds_its_offset_while_the_claw_is_closed_and_after_a
 
 
 def test_accumulated_field_without_a_grasp_frame_or_gain_is_the_operators_command():
-    field = AccumulatedField(AssistConfig(k_att=0.0))
+    field = AccumulatedField(plain_assist(k_att=0.0))
     commands = np.random.default_rng(1).uniform(-0.3, 0.3, size=(50, 3))
     np.testing.assert_array_equal(_run(field, commands, np.zeros(3)), commands)
-    field = AccumulatedField(AssistConfig())
+    field = AccumulatedField(plain_assist())
     np.testing.assert_array_equal(_run(field, commands, None), commands)
 
 
@@ -122,8 +133,8 @@ def test_claw_goal_puts_the_grasp_point_into_the_rolled_claws_mouth():
     from telekit.control.assist import claw_goal_body_m
 
     p_g, x = np.array([0.8, 0.1, 0.4]), np.array([1.0, 0.0, 0.0])
-    np.testing.assert_array_equal(claw_goal_body_m(p_g, None, 0.7, x, AssistConfig()), p_g)
-    config = AssistConfig(grasp_point_tool_m=(-0.025, 0.0, 0.025))
+    np.testing.assert_array_equal(claw_goal_body_m(p_g, None, 0.7, x, plain_assist()), p_g)
+    config = plain_assist(grasp_point_tool_m=(-0.025, 0.0, 0.025))
     # level claw: {G} 2.5 cm behind the tool point and 2.5 cm above it (toward the finger)
     np.testing.assert_allclose(claw_goal_body_m(p_g, None, 0.0, x, config),
                                p_g + [0.025, 0.0, -0.025])
@@ -135,7 +146,7 @@ def test_claw_goal_puts_the_grasp_point_into_the_rolled_claws_mouth():
 def test_claw_goal_stands_back_along_the_approach_axis_until_the_claw_is_lined_up():
     from telekit.control.assist import claw_goal_body_m
 
-    config = AssistConfig(funnel_standoff_m=0.1, funnel_slope=3.0)
+    config = plain_assist(funnel_standoff_m=0.1, funnel_slope=3.0)
     p_g, x = np.zeros(3), np.array([1.0, 0.0, 0.0])
     far_off = claw_goal_body_m(p_g, np.array([-0.3, 0.2, 0.0]), 0.0, x, config)
     np.testing.assert_allclose(far_off, [-0.1, 0.0, 0.0])  # the whole stand-off, on the line
@@ -146,7 +157,7 @@ def test_claw_goal_stands_back_along_the_approach_axis_until_the_claw_is_lined_u
 
 
 def test_accumulated_field_converges_onto_the_claw_goal():
-    config = AssistConfig(grasp_point_tool_m=(-0.02, 0.0, 0.0), funnel_standoff_m=0.1)
+    config = plain_assist(grasp_point_tool_m=(-0.02, 0.0, 0.0), funnel_standoff_m=0.1)
     field = AccumulatedField(config)
     p_g = np.array([0.8, 0.0, 0.4])
     p_t = p_g + [-0.05, 0.02, 0.03]
@@ -158,7 +169,7 @@ def test_accumulated_field_converges_onto_the_claw_goal():
 
 
 def test_accumulated_field_draws_no_faster_than_its_speed_limit():
-    config = AssistConfig(max_draw_speed_m_s=0.1)
+    config = plain_assist(max_draw_speed_m_s=0.1)
     field = AccumulatedField(config, cycle_s=0.02)
     p_g, p_t = np.zeros(3), np.array([-0.3, 0.0, 0.0])
     out = _run(field, [p_t] * 200, p_g)
@@ -169,7 +180,7 @@ def test_accumulated_field_draws_no_faster_than_its_speed_limit():
 
 
 def test_accumulated_field_waits_for_the_claw_to_be_rolled_for_the_grasp():
-    field = AccumulatedField(AssistConfig(max_roll_error_rad=0.2))
+    field = AccumulatedField(plain_assist(max_roll_error_rad=0.2))
     p_g, p_t = np.zeros(3), np.array([-0.1, 0.0, 0.0])
     level = np.eye(4)  # roll 0 while φ = 90° is tracked: not drawn
     np.testing.assert_array_equal(field.step(p_t, p_g, True, level, np.pi / 2), p_t)
@@ -182,7 +193,7 @@ def test_accumulated_field_waits_for_the_claw_to_be_rolled_for_the_grasp():
 def test_claw_goal_takes_the_grasp_point_inside_the_part_along_the_grounding_ray():
     from telekit.control.assist import claw_goal_body_m
 
-    config = AssistConfig(grasp_inset_m=0.02)
+    config = plain_assist(grasp_inset_m=0.02)
     p_g, x = np.array([0.8, 0.1, 0.4]), np.array([1.0, 0.0, 0.0])
     ray = np.array([3.0, -4.0, 0.0])  # seen from the left-front: 2 cm along it is (1.2, −1.6)
     np.testing.assert_allclose(claw_goal_body_m(p_g, None, 0.0, x, config, ray),

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import pytest
 
 from telekit.control.config import ControllerConfig, load_controller_config
@@ -28,31 +30,40 @@ def test_wrong_type_is_named():
         ControllerConfig.from_dict({"mppi": {"particles": "many"}})
 
 
-@pytest.mark.parametrize("name, extra", [("control_pf_mouth.yaml", set()),
-                                         ("control_pf_ray.yaml", {"grasp_inset_m"})])
-def test_the_pf_configs_change_only_the_accumulated_fields_attractor(name, extra):
-    import dataclasses
+def _changed_keys(variant: ControllerConfig, shipped: ControllerConfig) -> set[str]:
+    """The leaf keys (``assist.funnel_slope``) in which two configs differ."""
+    def leaves(config, prefix=""):
+        if not dataclasses.is_dataclass(config):
+            return {prefix[:-1]: config}
+        out = {}
+        for f in dataclasses.fields(config):
+            out |= leaves(getattr(config, f.name), f"{prefix}{f.name}.")
+        return out
 
+    a, b = leaves(variant), leaves(shipped)
+    return {k for k in a if a[k] != b[k]}
+
+
+ATTRACTOR = {"assist.grasp_inset_m", "assist.grasp_point_tool_m", "assist.funnel_standoff_m",
+             "assist.funnel_slope", "assist.max_draw_speed_m_s", "assist.max_roll_error_rad"}
+HOLDING = {"costs.world_collision.approach_when_holding"}
+
+
+@pytest.mark.parametrize("name, keys", [
+    ("control_static.yaml", ATTRACTOR | HOLDING | {"assist.accumulate"}),
+    ("control_pf_mouth.yaml", {"assist.grasp_inset_m", "assist.grasp_point_tool_m"} | HOLDING),
+    ("control_pf_ray.yaml", HOLDING)])
+def test_the_experiment_configs_change_only_their_documented_keys(name, keys):
     from telekit.control.config import DEFAULT_CONFIG_PATH
 
     variant = load_controller_config(DEFAULT_CONFIG_PATH.parent / name)
-    shipped = load_controller_config()
-    keys = {"grasp_point_tool_m", "funnel_standoff_m", "funnel_slope", "max_draw_speed_m_s",
-            "max_roll_error_rad"} | extra
-    assert {k for k, v in dataclasses.asdict(variant.assist).items()
-            if v != getattr(shipped.assist, k)} == keys
-    assert dataclasses.replace(variant, assist=shipped.assist) == shipped
+    assert _changed_keys(variant, load_controller_config()) == keys
 
 
-def test_the_hold_config_is_the_ray_config_with_the_closed_claw_activation():
-    import dataclasses
-
+def test_the_static_config_is_the_plain_field_of_the_paper():
     from telekit.control.config import DEFAULT_CONFIG_PATH
 
-    hold = load_controller_config(DEFAULT_CONFIG_PATH.parent / "control_pf_ray_hold.yaml")
-    ray = load_controller_config(DEFAULT_CONFIG_PATH.parent / "control_pf_ray.yaml")
-    assert hold.costs.world_collision.approach_when_closed
-    assert not ray.costs.world_collision.approach_when_closed
-    world = dataclasses.replace(hold.costs.world_collision, approach_when_closed=False)
-    assert dataclasses.replace(hold, costs=dataclasses.replace(hold.costs,
-                                                               world_collision=world)) == ray
+    static = load_controller_config(DEFAULT_CONFIG_PATH.parent / "control_static.yaml").assist
+    assert not static.accumulate and static.grasp_inset_m == 0.0
+    assert static.grasp_point_tool_m == (0.0, 0.0, 0.0) and static.funnel_standoff_m == 0.0
+    assert static.max_draw_speed_m_s == float("inf") == static.max_roll_error_rad

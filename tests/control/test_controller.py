@@ -197,25 +197,29 @@ def test_world_activation_shrinks_only_near_the_grasp_frame(small_config, free_g
     assert etas == [world.activation_m, world.activation_m, world.approach_activation_m]
 
 
-def test_world_activation_while_the_claw_is_closed_only_when_asked(small_config, free_grid):
+def test_world_activation_while_the_claw_holds_an_object_only_when_asked(small_config,
+                                                                         free_grid):
     import dataclasses
 
-    controller = _controller(small_config, free_grid)
+    controller = _controller(small_config, free_grid)  # control_static.yaml: not asked
     world = controller.config.costs.world_collision
     costs = dataclasses.replace(controller.config.costs, world_collision=dataclasses.replace(
-        world, approach_when_closed=True))
+        world, approach_when_holding=True))
     holding = ArmController(dataclasses.replace(controller.config, costs=costs))
     holding.set_distance_field(free_grid())
     holding.set_reference(_tool_body() + [0.0, 0.1, 0.0], 0.0)
     etas = {}
+    # closed on nothing, closed around a drill (jaws 62 % open), then open; no {G}
     for name, c in (("default", controller), ("holding", holding)):
-        for open_fraction in (0.0, 1.0):  # closed, then open; no {G}
+        for open_fraction in (0.0, 0.62, 1.0):
             c.step(dataclasses.replace(_state(), gripper_open_fraction=open_fraction), 0.0)
             etas[name, open_fraction] = c.rollout.goal.world_activation_m
-    assert etas == {("default", 0.0): world.activation_m, ("default", 1.0): world.activation_m,
-                    ("holding", 0.0): world.approach_activation_m,
-                    ("holding", 1.0): world.approach_activation_m}  # opened where it closed
-    far = holding._p_tool_closed_body + [world.approach_radius_m + 0.05, 0.0, 0.0]
-    holding._p_tool_closed_body = far  # the claw last closed beyond approach_radius_m
+    wide, narrow = world.activation_m, world.approach_activation_m
+    assert etas == {("default", 0.0): wide, ("default", 0.62): wide, ("default", 1.0): wide,
+                    ("holding", 0.0): wide,  # an empty claw keeps the full margin
+                    ("holding", 0.62): narrow,
+                    ("holding", 1.0): narrow}  # opened where it held the drill
+    far = holding._p_tool_held_body + [world.approach_radius_m + 0.05, 0.0, 0.0]
+    holding._p_tool_held_body = far  # the claw last held the drill beyond approach_radius_m
     holding.step(dataclasses.replace(_state(), gripper_open_fraction=1.0), 0.0)
-    assert holding.rollout.goal.world_activation_m == world.activation_m
+    assert holding.rollout.goal.world_activation_m == wide

@@ -285,7 +285,7 @@ def _noisy_sway(pipe, world):
 
 def test_depth_noise_and_viewpoint_change_do_not_move_g():
     world = World()
-    pipe = _pipeline(world, "sim")
+    pipe = _pipeline(world, "sim", **STATIC)
     pipe.request("wheel valve")
     _noisy_sway(pipe, world)
     assert pipe.state == TrackingState.TRACKING
@@ -294,13 +294,14 @@ def test_depth_noise_and_viewpoint_change_do_not_move_g():
     assert np.linalg.norm(pipe.grasp_frame_world.p_world_m - true_grasp) < 0.02
 
 
-FOLLOW = dict(motion_test="depth", latch=LatchConfig(move_threshold_m=0.015))
+#: the grounding before 2026-12-18 (telekit/config/grounding_static.yaml, less the map key)
+STATIC = dict(motion_test="silhouette", latch=LatchConfig(move_threshold_m=0.04))
 
 
-@pytest.mark.parametrize("config, follows", [({}, False), (FOLLOW, True)])
+@pytest.mark.parametrize("config, follows", [(STATIC, False), ({}, True)])
 def test_push_along_the_hand_cameras_axis_moves_g_only_with_the_depth_test(config, follows):
     """A valve pushed 3 cm away from the hand camera keeps its silhouette: the silhouette test
-    keeps {G} where it latched, the depth test (grounding_follow.yaml) re-latches it."""
+    keeps {G} where it latched, the depth test (the default) re-latches it."""
     world = World()
     pipe = _pipeline(world, "sim", **config)
     pipe.request("valve")
@@ -320,7 +321,7 @@ def test_push_along_the_hand_cameras_axis_moves_g_only_with_the_depth_test(confi
 
 def test_depth_test_keeps_g_under_depth_noise_and_a_moving_camera():
     world = World()
-    pipe = _pipeline(world, "sim", **FOLLOW)
+    pipe = _pipeline(world, "sim")
     pipe.request("wheel valve")
     _noisy_sway(pipe, world)
     assert pipe.state == TrackingState.TRACKING
@@ -330,10 +331,11 @@ def test_depth_test_keeps_g_under_depth_noise_and_a_moving_camera():
 def test_grounding_config_file_and_its_errors(tmp_path):
     from telekit.grounding.pipeline import load_grounding_config
 
-    shipped = load_grounding_config(Path(__file__).parents[2] / "telekit/config/"
-                                    "grounding_follow.yaml")
-    assert shipped == PipelineConfig(**FOLLOW, hold_target_in_claw=True)  # the map key
+    static = load_grounding_config(Path(__file__).parents[2] / "telekit/config/"
+                                   "grounding_static.yaml")
+    assert static == PipelineConfig(**STATIC, hold_target_in_claw=False)  # the map key
     assert load_grounding_config(None) == PipelineConfig()
+    assert PipelineConfig().motion_test == "depth" and PipelineConfig().hold_target_in_claw
     bad = tmp_path / "g.yaml"
     bad.write_text("motion_test: deep\n")
     with pytest.raises(UserError, match=r"g\.yaml: motion_test must be one of"):
@@ -343,7 +345,7 @@ def test_grounding_config_file_and_its_errors(tmp_path):
         load_grounding_config(bad)
 
 
-@pytest.mark.parametrize("config, follows", [({}, False), (FOLLOW, True)])
+@pytest.mark.parametrize("config, follows", [(STATIC, False), ({}, True)])
 def test_a_target_carried_with_the_hand_camera_moves_g_only_with_the_depth_test(config,
                                                                               follows):
     """Valve and hand camera move 1 m together (a drill carried in the claw): where {G}

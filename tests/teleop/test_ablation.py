@@ -35,11 +35,10 @@ def test_trials_are_paired_and_seeded():
 
 
 def test_the_pf_reading_reaches_every_trial_and_the_summary():
-    plan = AblationPlan(trials=2, tasks=("valve", "pick"), conditions=("full",),
-                        pf="accumulated")
-    assert {s.pf for s in plan_trials(plan)} == {"accumulated"}
-    assert aggregate(plan, [])["pf"] == "accumulated"
-    assert AblationPlan().pf == "static"  # the default is Eq. (pf) as written
+    plan = AblationPlan(trials=2, tasks=("valve", "pick"), conditions=("full",), pf="static")
+    assert {s.pf for s in plan_trials(plan)} == {"static"}
+    assert aggregate(plan, [])["pf"] == "static"
+    assert AblationPlan().pf == "accumulated"  # the default: Eq. (pf) every cycle
 
 
 def test_aggregate_counts_successes_and_causes():
@@ -140,7 +139,7 @@ def test_reduced_ablation_runs_in_worker_processes(tmp_path):
 
     config = tmp_path / "control.yaml"  # a copy of the shipped controller YAML, by --config
     config.write_text(DEFAULT_CONFIG_PATH.read_text())
-    follow = DEFAULT_CONFIG_PATH.parent / "grounding_follow.yaml"
+    follow = DEFAULT_CONFIG_PATH.parent / "grounding_static.yaml"
     result = CliRunner().invoke(cli, [
         "eval", "ablation", "--trials", "1", "--tasks", "valve", "--conditions", "teleop,full",
         "--duration", "2", "--map", "truth", "--workers", "2", "--config", str(config),

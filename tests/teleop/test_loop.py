@@ -8,7 +8,10 @@ import torch
 from click.testing import CliRunner
 from telekit.cli.main import cli
 
+from telekit.control.config import DEFAULT_CONFIG_PATH
 from telekit.eval.trial import TrialSpec, run_trial
+
+CONFIG_DIR = DEFAULT_CONFIG_PATH.parent
 
 pytestmark = pytest.mark.sim
 
@@ -131,9 +134,13 @@ def test_clearance_sweep_with_the_live_map_never_touches_a_cone():
 
 
 def test_the_accumulated_field_rescues_a_depth_misjudgement_the_static_one_does_not():
-    # seed 8: the person misjudges the valve's depth by 5.2 cm
+    # seed 8: the person misjudges the valve's depth by 5.2 cm; the plain field of the paper
+    # (control_static.yaml), one blend per cycle or applied every cycle
+    plain = {"controller_config": str(CONFIG_DIR / "control_static.yaml"),
+             "grounding_config": str(CONFIG_DIR / "grounding_static.yaml")}
     static, accumulated = (run_trial(TrialSpec(task="valve", condition="full", seed=8,
-                                               duration_s=20.0, map_source="truth", pf=pf))
+                                               duration_s=20.0, map_source="truth", pf=pf,
+                                               **plain))
                            for pf in ("static", "accumulated"))
     assert static.outcome == "missed_grasp" and accumulated.outcome == "success"
     close_s = next(t for t, text in accumulated.events if text == "gesture event: gripper_close")
