@@ -23,23 +23,24 @@ PAPER_TABLE = {  # Table I of the paper, 5 trials per cell: (valve, pick)
 PF_OPTION = click.option(
     "--pf", type=click.Choice(["static", "accumulated"]), default="accumulated",
     show_default=True,
-    help="Reading of Eq. (pf): applied every cycle to the tracked reference, or one blend of "
-         "the operator's command per cycle (docs/control.md); it overrides the controller "
-         "YAML's assist.accumulate.")
+    help="Reading of Eq. (pf): static (one blend of the operator's command per cycle) or "
+         "accumulated (applied every cycle to the tracked reference); docs/control.md. It "
+         "overrides the controller YAML's assist.accumulate.")
 
 
 #: a controller YAML in place of the shipped one, shared with ``telekit teleop``
 CONTROLLER_CONFIG_OPTION = click.option(
     "--config", "controller_config", type=click.Path(dir_okay=False), default=None,
     help="Controller YAML in place of the shipped telekit/config/control.yaml (any subset of "
-         "its keys, e.g. telekit/config/control_pf_mouth.yaml).")
+         "its keys, e.g. telekit/config/control_static.yaml: the paper's plain Eq. (pf)).")
 
 
 #: a grounding YAML in place of the defaults, shared with ``telekit teleop``
 GROUNDING_CONFIG_OPTION = click.option(
     "--grounding-config", "grounding_config", type=click.Path(dir_okay=False), default=None,
     help="Grounding YAML (any subset of the pipeline's keys, e.g. "
-         "telekit/config/grounding_follow.yaml: {G} follows a pushed target).")
+         "telekit/config/grounding_static.yaml: {G} latched by the target's silhouette, as "
+         "before 2026-12-18).")
 
 
 def checked_controller_config(path: str | None) -> str | None:

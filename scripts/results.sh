@@ -37,35 +37,36 @@ ablation() {
   cp "$WORK/$name/ablation.png" "$OUT/$name.png"
 }
 
-# Table I and what docs/eval.md says about it
+# Table I under the defaults, and what docs/eval.md says about it
 ablation ablation 10 --tasks valve,pick
 ablation ablation_full50 50 --tasks valve,pick --conditions full
+ablation ablation_full50_pick_heldout 50 --tasks pick --conditions full --seed 100
 ablation ablation_full50_valve_heldout 50 --tasks valve --conditions full --seed 100
-ablation ablation_full10_pick_heldout 10 --tasks pick --conditions full --seed 100
-# the accumulated reading of Eq. (pf)
+# the defaults before 2026-12-18: the static reading of Eq. (pf), as written
+STATIC=(--config telekit/config/control_static.yaml
+  --grounding-config telekit/config/grounding_static.yaml)
+ablation ablation_static 10 --tasks valve,pick --pf static "${STATIC[@]}"
+ablation ablation_static_full50 50 --tasks valve,pick --conditions full --pf static \
+  "${STATIC[@]}"
+ablation ablation_static_full50_valve_heldout 50 --tasks valve --conditions full --pf static \
+  "${STATIC[@]}" --seed 100
+# ... and the plain accumulated reading on them
 ablation ablation_pf_accumulated 10 --tasks valve,pick --conditions teleop+PF,full \
-  --pf accumulated
-ablation ablation_pf_accumulated_valve_full50 50 --tasks valve --conditions full \
-  --pf accumulated
+  "${STATIC[@]}"
+ablation ablation_pf_accumulated_valve_full50 50 --tasks valve --conditions full "${STATIC[@]}"
 ablation ablation_pf_accumulated_valve_full50_heldout 50 --tasks valve --conditions full \
-  --pf accumulated --seed 100
+  "${STATIC[@]}" --seed 100
 # ... with the claw's mouth drawn onto {G} (telekit/config/control_pf_mouth.yaml)
-MOUTH=(--pf accumulated --config telekit/config/control_pf_mouth.yaml)
+MOUTH=(--config telekit/config/control_pf_mouth.yaml
+  --grounding-config telekit/config/grounding_static.yaml)
 ablation ablation_pf_mouth_pick_full50 50 --tasks pick --conditions full "${MOUTH[@]}"
 ablation ablation_pf_mouth_pick_full50_heldout 50 --tasks pick --conditions full \
   "${MOUTH[@]}" --seed 100
 ablation ablation_pf_mouth_valve_full50 50 --tasks valve --conditions full "${MOUTH[@]}"
-# ... with the grasp point inside the part along the grounding ray (telekit/config/control_pf_ray.yaml)
-ablation ablation_pf_ray_full50 50 --tasks valve,pick --conditions full --pf accumulated \
-  --config telekit/config/control_pf_ray.yaml
-FOLLOW=(--pf accumulated --config telekit/config/control_pf_ray_hold.yaml
-  --grounding-config telekit/config/grounding_follow.yaml)
-ablation ablation_pf_follow_full50 50 --tasks pick,valve --conditions full "${FOLLOW[@]}"
-ablation ablation_pf_follow 10 --tasks valve,pick "${FOLLOW[@]}"
-ablation ablation_pf_follow_pick_full50_heldout 50 --tasks pick --conditions full \
-  "${FOLLOW[@]}" --seed 100
-ablation ablation_pf_follow_valve_full50_heldout 50 --tasks valve --conditions full \
-  "${FOLLOW[@]}" --seed 100
+# ... with the grasp point inside the part along the grounding ray (control_pf_ray.yaml)
+ablation ablation_pf_ray_full50 50 --tasks valve,pick --conditions full \
+  --config telekit/config/control_pf_ray.yaml \
+  --grounding-config telekit/config/grounding_static.yaml
 
 log "eval tracking"
 "$TELEKIT" eval tracking --duration 20 --json --plot "$OUT/tracking.png" > "$OUT/tracking.json"
@@ -74,10 +75,10 @@ log "eval clearance (truth and live map)"
   > "$OUT/clearance_truth.json"
 "$TELEKIT" eval clearance --json --threads 1 --map live > "$OUT/clearance_live.json"
 
-# one approach seen from {G}, both readings of Eq. (pf) (valve, seed 8)
+# one approach seen from {G}, both readings of the plain Eq. (pf) (valve, seed 8)
 for pf in static accumulated; do
   log "teleop --record + eval session (valve seed 8, $pf)"
-  "$TELEKIT" teleop --sim --task valve --seed 8 --duration 20 --pf "$pf" \
+  "$TELEKIT" teleop --sim --task valve --seed 8 --duration 20 --pf "$pf" "${STATIC[@]}" \
     --record "$WORK/session_$pf" --json > "$WORK/session_$pf.txt"
   "$TELEKIT" eval session "$WORK/session_$pf" --plot "$OUT/session_valve_seed8_$pf.png" --json \
     > "$OUT/session_valve_seed8_$pf.json"
