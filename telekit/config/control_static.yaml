@@ -1,8 +1,9 @@
-# The controller defaults before 2026-12-18 (docs/eval.md "The defaults"): the potential
-# field without the grasp point inside the part, the approach funnel or the draw limits, and
-# the world-collision margin back at 10 cm while the claw holds an object. Only these keys
-# differ from the shipped control.yaml. With grounding_static.yaml and --pf static it
-# reproduces the earlier Table I (docs/ablation_static.json):
+# The controller defaults before 2026-12-18 (docs/eval.md, "The defaults before
+# 2026-12-18"): the potential field without the grasp point inside the part, the approach
+# funnel or the draw limits, and the world-collision margin back at 10 cm while the claw
+# holds an object. Only these keys differ from the shipped control.yaml. With
+# grounding_static.yaml and --pf static it reproduces the earlier Table I
+# (docs/ablation_static.json):
 #   telekit eval ablation --pf static --config telekit/config/control_static.yaml \
 #     --grounding-config telekit/config/grounding_static.yaml ...
 assist:

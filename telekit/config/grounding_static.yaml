@@ -1,7 +1,8 @@
-# The grounding defaults before 2026-12-18 (docs/eval.md "The defaults"): {G} stays where it
-# latched unless the target's silhouette in the hand camera moves and four measurements agree
-# on a move of more than 4 cm, and a carried drill is not held in the map. Only these keys
-# differ from PipelineConfig's defaults; use it with control_static.yaml:
+# The grounding defaults before 2026-12-18 (docs/eval.md, "The defaults before
+# 2026-12-18"): {G} stays where it latched unless the target's silhouette in the hand camera
+# moves and four measurements agree on a move of more than 4 cm, and a carried drill is not
+# held in the map. Only these keys differ from PipelineConfig's defaults; use it with
+# control_static.yaml:
 #   telekit eval ablation --pf static --config telekit/config/control_static.yaml \
 #     --grounding-config telekit/config/grounding_static.yaml ...
 motion_test: silhouette     # a hand mask's reference points need only re-project inside it
