@@ -42,20 +42,20 @@ ablation ablation 10 --tasks valve,pick
 ablation ablation_full50 50 --tasks valve,pick --conditions full
 ablation ablation_full50_pick_heldout 50 --tasks pick --conditions full --seed 100
 ablation ablation_full50_valve_heldout 50 --tasks valve --conditions full --seed 100
-# the defaults before 2026-12-18: the static reading of Eq. (pf), as written
-STATIC=(--config telekit/config/control_static.yaml
+# the defaults before 2026-12-18 (with --pf static: the reading of Eq. (pf) as written)
+BEFORE=(--config telekit/config/control_static.yaml
   --grounding-config telekit/config/grounding_static.yaml)
-ablation ablation_static 10 --tasks valve,pick --pf static "${STATIC[@]}"
+ablation ablation_static 10 --tasks valve,pick --pf static "${BEFORE[@]}"
 ablation ablation_static_full50 50 --tasks valve,pick --conditions full --pf static \
-  "${STATIC[@]}"
+  "${BEFORE[@]}"
 ablation ablation_static_full50_valve_heldout 50 --tasks valve --conditions full --pf static \
-  "${STATIC[@]}" --seed 100
-# ... and the plain accumulated reading on them
+  "${BEFORE[@]}" --seed 100
+# ... and the bare accumulated reading on them
 ablation ablation_pf_accumulated 10 --tasks valve,pick --conditions teleop+PF,full \
-  "${STATIC[@]}"
-ablation ablation_pf_accumulated_valve_full50 50 --tasks valve --conditions full "${STATIC[@]}"
+  "${BEFORE[@]}"
+ablation ablation_pf_accumulated_valve_full50 50 --tasks valve --conditions full "${BEFORE[@]}"
 ablation ablation_pf_accumulated_valve_full50_heldout 50 --tasks valve --conditions full \
-  "${STATIC[@]}" --seed 100
+  "${BEFORE[@]}" --seed 100
 # ... with the claw's mouth drawn onto {G} (telekit/config/control_pf_mouth.yaml)
 MOUTH=(--config telekit/config/control_pf_mouth.yaml
   --grounding-config telekit/config/grounding_static.yaml)
@@ -78,7 +78,7 @@ log "eval clearance (truth and live map)"
 # one approach seen from {G}, both readings of the plain Eq. (pf) (valve, seed 8)
 for pf in static accumulated; do
   log "teleop --record + eval session (valve seed 8, $pf)"
-  "$TELEKIT" teleop --sim --task valve --seed 8 --duration 20 --pf "$pf" "${STATIC[@]}" \
+  "$TELEKIT" teleop --sim --task valve --seed 8 --duration 20 --pf "$pf" "${BEFORE[@]}" \
     --record "$WORK/session_$pf" --json > "$WORK/session_$pf.txt"
   "$TELEKIT" eval session "$WORK/session_$pf" --plot "$OUT/session_valve_seed8_$pf.png" --json \
     > "$OUT/session_valve_seed8_$pf.json"

@@ -8,16 +8,16 @@ import numpy as np
 import pytest
 
 from telekit.control.assist import AccumulatedField, potential_field
-from telekit.control.config import AssistConfig
+from telekit.control.config import DEFAULT_CONFIG_PATH, AssistConfig, load_controller_config
+
+#: the bare Eq. (pf): ``control_static.yaml``, none of the accumulated reading's refinements
+PLAIN = load_controller_config(DEFAULT_CONFIG_PATH.parent / "control_static.yaml").assist
 
 
 def plain_assist(**changes) -> AssistConfig:
-    """Eq. (pf) with only the asked-for refinements of the accumulated reading (the shipped
-    defaults switch them all on), so each test sees one mechanism."""
-    return dataclasses.replace(AssistConfig(grasp_inset_m=0.0, grasp_point_tool_m=(0.0, 0.0, 0.0),
-                                            funnel_standoff_m=0.0, funnel_slope=2.0,
-                                            max_draw_speed_m_s=float("inf"),
-                                            max_roll_error_rad=float("inf")), **changes)
+    """The bare field with only the asked-for refinements (the shipped defaults switch them
+    all on), so each test sees one mechanism."""
+    return dataclasses.replace(PLAIN, **changes)
 
 
 def test_inside_radius_moves_k_att_toward_target():

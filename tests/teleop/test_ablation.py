@@ -1,6 +1,7 @@
 """Ablation bookkeeping (Wilson intervals, seeds, JSON shape) and a reduced run end to end."""
 
 import json
+from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
@@ -139,17 +140,17 @@ def test_reduced_ablation_runs_in_worker_processes(tmp_path):
 
     config = tmp_path / "control.yaml"  # a copy of the shipped controller YAML, by --config
     config.write_text(DEFAULT_CONFIG_PATH.read_text())
-    follow = DEFAULT_CONFIG_PATH.parent / "grounding_static.yaml"
+    grounding = DEFAULT_CONFIG_PATH.parent / "grounding_static.yaml"
     result = CliRunner().invoke(cli, [
         "eval", "ablation", "--trials", "1", "--tasks", "valve", "--conditions", "teleop,full",
         "--duration", "2", "--map", "truth", "--workers", "2", "--config", str(config),
-        "--grounding-config", str(follow), "--json", "--out", str(tmp_path)])
+        "--grounding-config", str(grounding), "--json", "--out", str(tmp_path)])
     assert result.exit_code == 0, result.output
     summary = json.loads(result.output.strip().splitlines()[-1])
     assert summary["controller_config"] == str(config.resolve())
-    assert summary["grounding_config"] == str(follow.resolve())
+    assert summary["grounding_config"] == str(grounding.resolve())
     trials = json.loads((tmp_path / "trials.json").read_text())
-    assert {t["grounding_config"] for t in trials} == {str(follow.resolve())}
+    assert {t["grounding_config"] for t in trials} == {str(grounding.resolve())}
     for condition in ("teleop", "full"):
         cell = summary["conditions"][condition]["valve"]
         assert cell["trials"] == 1 and set(cell["failures"]) == {"contact", "missed_grasp",
@@ -163,8 +164,6 @@ def test_the_reduced_ablation_gives_table_one_for_seeds_0_and_1(tmp_path):
     """CI's reduced ablation: two trials per condition and task, as `make results` runs Table
     I (seeds 0 and 1, live map, 40 s, two workers). Each outcome is the one
     docs/ablation_trials.json records for that trial: a trial depends only on its seed."""
-    from pathlib import Path
-
     result = CliRunner().invoke(cli, [
         "eval", "ablation", "--trials", "2", "--tasks", "valve,pick", "--duration", "40",
         "--workers", "2", "--json", "--out", str(tmp_path)])
