@@ -2,20 +2,20 @@
 
 Two readings of the equation are implemented:
 
-- ``potential_field`` (the default, ``assist.accumulate: false``): Eq. (pf) as one static
+- ``potential_field`` (``assist.accumulate: false``, ``--pf static``): Eq. (pf) as one static
   blend of the operator's reference, removing ``k_att`` of the offset to {G}.
-- ``AccumulatedField`` (``assist.accumulate: true``): Eq. (pf) applied at every control cycle
-  to the reference the controller tracks, so that, as the paper describes, "the tracked
-  reference is drawn smoothly toward {G} as long as the operator holds the end-effector
-  within d_a, producing a stable and progressively tightening approach", in which the gripper
-  tip converges onto {G} while the operator's command remains offset (Fig. 1). The operator's
-  own motion passes through in full at every cycle, and the activation is measured from their
-  command. Its attractor is {G}; optionally (off in the shipped YAML;
-  ``telekit/config/control_pf_mouth.yaml`` and ``control_pf_ray.yaml`` set them) it is
-  where the tool point has to be for a grasp point (``assist.grasp_inset_m`` behind {G}
-  along the grounding ray) to sit in the claw's mouth (``assist.grasp_point_tool_m``),
-  reached along the approach axis (``assist.funnel_standoff_m``; :func:`claw_goal_body_m`),
-  at a capped speed and once the claw is rolled for the grasp.
+- ``AccumulatedField`` (``assist.accumulate: true``, the default): Eq. (pf) applied at every
+  control cycle to the reference the controller tracks, so that, as the paper describes,
+  "the tracked reference is drawn smoothly toward {G} as long as the operator holds the
+  end-effector within d_a, producing a stable and progressively tightening approach", in
+  which the gripper tip converges onto {G} while the operator's command remains offset
+  (Fig. 1). The operator's own motion passes through in full at every cycle, and the
+  activation is measured from their command. Its attractor is {G} itself with
+  ``telekit/config/control_static.yaml``; with the shipped values it is where the tool point
+  has to be for a grasp point (``assist.grasp_inset_m`` behind {G} along the grounding ray)
+  to sit in the claw's mouth (``assist.grasp_point_tool_m``), reached along the approach
+  axis (``assist.funnel_standoff_m``; :func:`claw_goal_body_m`), at a capped speed and once
+  the claw is rolled for the grasp.
 
 docs/control.md compares the two; docs/eval.md gives the ablation numbers of each.
 """
