@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from itertools import pairwise
 
 import numpy as np
 import torch
@@ -28,6 +29,7 @@ from telekit.control.kinematics import (
     TorchKinematics,
     link_bounding_balls,
 )
+from telekit.control.world_kernel import world_collision_cost_cpu
 from telekit.mapping.query import TorchDistanceField
 from telekit.robot.model import RobotModel, urdf_collision_shapes
 
@@ -359,6 +361,14 @@ class WorldCollisionCost(_SphereCost):
             offset += list(3 ** 0.5 * (self._bound_radius[a].item() - delta)
                            - self._radii_m[rows])
         self._sphere_link = torch.as_tensor(link_of, dtype=torch.long, device=device)
+        # the fused kernel reads link a's spheres as rows link_rows[a] .. link_rows[a + 1]
+        self._link_rows = np.array([rows.start for rows in self._links]
+                                   + [self._links[-1].stop], dtype=np.int64)
+        if any(r.stop != n.start for r, n in pairwise(self._links)):
+            raise ValueError("the sphere file must list each link's spheres together, "
+                             "links in order")
+        # torch sums 16 or more spheres in another order (world_kernel's docstring)
+        self._fused = bool(np.diff(self._link_rows).max() < 16)
         self._sphere_offset = self._as_t(offset).view(-1, 1)
 
     def distances(self, p_spheres_body_m: torch.Tensor, world_R_body: torch.Tensor,
@@ -370,7 +380,20 @@ class WorldCollisionCost(_SphereCost):
                    p_body_world_m: torch.Tensor, field: TorchDistanceField,
                    activation_m: float) -> torch.Tensor:
         """(M,) unweighted cost of the M states of ``g``, the body posed at (R, p), with
-        activation distance η = ``activation_m``."""
+        activation distance η = ``activation_m``: on a CPU the fused kernel
+        (``telekit.control.world_kernel``), elsewhere (or for a link of 16 spheres or more)
+        :meth:`state_cost_torch`."""
+        if g.p_spheres_body_m.device.type != "cpu" or not self._fused:
+            return self.state_cost_torch(g, world_R_body, p_body_world_m, field, activation_m)
+        return world_collision_cost_cpu(
+            g.p_spheres_body_m, g.p_bounds_body_m, self._bound_radius, self._link_rows,
+            self._sphere_offset, self._radius, world_R_body, p_body_world_m, field,
+            activation_m, self._ROUND_OFF_M)
+
+    def state_cost_torch(self, g: SphereStates, world_R_body: torch.Tensor,
+                         p_body_world_m: torch.Tensor, field: TorchDistanceField,
+                         activation_m: float) -> torch.Tensor:
+        """:meth:`state_cost` in torch ops (any device)."""
         eta = activation_m
         p, centre = g.p_spheres_body_m, g.p_bounds_body_m  # (S, 3, M), (L, 3, M)
         n_spheres, _, m = p.shape

@@ -22,7 +22,27 @@ import torch
 
 from telekit.geometry.distance_grid import DistanceGrid
 
-__all__ = ["TorchDistanceField"]
+__all__ = ["TorchDistanceField", "CellTables"]
+
+
+@dataclass(frozen=True)
+class CellTables:
+    """A CPU field's per-cell tables as numpy arrays, for fused CPU kernels
+    (``telekit.control.world_kernel``): what ``distance_body`` reads, cell-major.
+
+    Attributes:
+        corners: (cells, 8) the 8 samples of each cell (corner bits x, y, z), one row per cell.
+        cell_min: (cells,) the smallest of them. upper: (3,) last sample index per axis.
+        upper_cell: (3,) last cell index per axis. strides: (3,) cell-index strides.
+        round_off_m: what a trilinear value may undershoot its smallest sample by.
+    """
+
+    corners: np.ndarray
+    cell_min: np.ndarray
+    upper: np.ndarray
+    upper_cell: np.ndarray
+    strides: np.ndarray
+    round_off_m: float
 
 
 @dataclass(frozen=True)
@@ -88,6 +108,20 @@ class TorchDistanceField:
                                                    dtype=dtype),
                    voxel_size_m=float(grid.voxel_size_m), outside_m=float(grid.outside_m),
                    version=grid.version, stamp_s=grid.stamp_s)
+
+    def cell_tables(self) -> CellTables:
+        """The per-cell tables of a CPU field (built on the first call, then kept)."""
+        tables = getattr(self, "_cell_tables", None)
+        if tables is None:
+            if self.sdf_m.device.type != "cpu":
+                raise ValueError(f"cell tables are for CPU fields, not {self.sdf_m.device}")
+            tables = CellTables(corners=self._packed.T.contiguous().numpy(),
+                                cell_min=self._cell_min.numpy(), upper=self._upper.numpy(),
+                                upper_cell=self._upper_cell.numpy(),
+                                strides=self._cell_strides.numpy(),
+                                round_off_m=self._round_off_m)
+            object.__setattr__(self, "_cell_tables", tables)
+        return tables
 
     def distance(self, points_world_m: torch.Tensor) -> torch.Tensor:
         """Trilinear signed distance (...,) at (..., 3) world points."""
