@@ -25,6 +25,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 
 from telekit.geometry.camera import PinholeIntrinsics, project_points
@@ -187,9 +188,9 @@ class _Canvas:
 
     def paint(self, u0: float, v0: float, u1: float, v1: float, z0: float, z1: float,
               radius_px: float, color: tuple[int, int, int], overwrite: bool = False) -> None:
-        """A ribbon from (u0, v0, z0) to (u1, v1, z1) (a disc when both ends coincide).
-
-        Called ~90 times per frame, so it keeps to few numpy calls (float32 throughout)."""
+        """A ribbon from (u0, v0, z0) to (u1, v1, z1) (a disc when both ends coincide): the
+        pixels within ``radius_px`` of the segment take its depth (linear along it) where that
+        is nearer than what is there (always with ``overwrite``), and ``color``."""
         height, width = self.depth.shape
         r = max(radius_px, 0.5)
         lo_u = max(math.floor(min(u0, u1) - r), 0)
@@ -198,23 +199,35 @@ class _Canvas:
         hi_v = min(math.ceil(max(v0, v1) + r), height - 1)
         if lo_u > hi_u or lo_v > hi_v:
             return
-        uu = np.arange(lo_u, hi_u + 1, dtype=np.float32)[None, :] - np.float32(u0)
-        vv = np.arange(lo_v, hi_v + 1, dtype=np.float32)[:, None] - np.float32(v0)
-        du, dv = np.float32(u1 - u0), np.float32(v1 - v0)
-        length_sq = du * du + dv * dv
-        if length_sq < 1e-12:  # a disc: t = 0 everywhere
-            inside = np.square(uu) + np.square(vv) <= np.float32(r * r)
-            z = np.float32(z0)
-        else:
-            t = uu * du + vv * dv
-            t /= length_sq
-            np.clip(t, 0.0, 1.0, out=t)
-            inside = np.square(uu - t * du) + np.square(vv - t * dv) <= np.float32(r * r)
-            z = np.float32(z0) + t * np.float32(z1 - z0)
-        window = self.depth[lo_v:hi_v + 1, lo_u:hi_u + 1]
-        wins = inside if overwrite else inside & (z < window)
-        window[wins] = z if z.ndim == 0 else z[wins]
-        self.rgb[lo_v:hi_v + 1, lo_u:hi_u + 1][wins] = color
+        f32 = np.float32
+        du, dv = f32(u1 - u0), f32(v1 - v0)
+        _paint_window(self.depth, self.rgb, lo_u, hi_u, lo_v, hi_v, f32(u0), f32(v0), du, dv,
+                      du * du + dv * dv, f32(r * r), f32(z0), f32(z1 - z0),
+                      np.asarray(color, np.uint8), overwrite)
+
+
+@numba.njit(cache=True, nogil=True)
+def _paint_window(depth, rgb, lo_u, hi_u, lo_v, hi_v, u0, v0, du, dv, length_sq, r_sq, z0, dz,
+                  color, overwrite):
+    """The pixels of one ribbon, in float32 (t: the nearest point's fraction along it)."""
+    zero, one = np.float32(0.0), np.float32(1.0)
+    disc = length_sq < np.float32(1e-12)  # then t = 0 everywhere
+    for v in range(lo_v, hi_v + 1):
+        vv = np.float32(v) - v0
+        for u in range(lo_u, hi_u + 1):
+            uu = np.float32(u) - u0
+            if disc:
+                inside = uu * uu + vv * vv <= r_sq
+                z = z0
+            else:
+                t = (uu * du + vv * dv) / length_sq
+                t = min(max(t, zero), one)
+                eu, ev = uu - t * du, vv - t * dv
+                inside = eu * eu + ev * ev <= r_sq
+                z = z0 + t * dz
+            if inside and (overwrite or z < depth[v, u]):
+                depth[v, u] = z
+                rgb[v, u, 0], rgb[v, u, 1], rgb[v, u, 2] = color[0], color[1], color[2]
 
 
 @dataclass
