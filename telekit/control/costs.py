@@ -30,6 +30,7 @@ from telekit.control.kinematics import (
     link_bounding_balls,
 )
 from telekit.control.world_kernel import world_collision_cost_cpu
+from telekit.geometry.distance_grid import DistanceGrid
 from telekit.mapping.query import TorchDistanceField
 from telekit.robot.model import RobotModel, urdf_collision_shapes
 
@@ -370,6 +371,19 @@ class WorldCollisionCost(_SphereCost):
         # torch sums 16 or more spheres in another order (world_kernel's docstring)
         self._fused = bool(np.diff(self._link_rows).max() < 16)
         self._sphere_offset = self._as_t(offset).view(-1, 1)
+        if device.type == "cpu" and self._fused:  # compile (or load) the kernel now, not in
+            self._warm_up(dtype)                   # the first 20 ms control cycle
+
+    def _warm_up(self, dtype: torch.dtype) -> None:
+        """One call on a single state in a free 2³ field (0.25 s from numba's cache, 1.6 s
+        to compile)."""
+        free = DistanceGrid(sdf_m=np.ones((2, 2, 2)), origin_world_m=[0.0, 0.0, 0.0],
+                            voxel_size_m=1.0)
+        one = torch.zeros(len(self._radii_m), 3, 1, dtype=dtype)
+        bounds = torch.zeros(len(self._links), 3, 1, dtype=dtype)
+        self.state_cost(SphereStates(one, torch.zeros(0), torch.zeros(0), bounds),
+                        torch.eye(3, dtype=dtype), torch.zeros(3, dtype=dtype),
+                        TorchDistanceField.from_grid(free, dtype=dtype), 0.1)
 
     def distances(self, p_spheres_body_m: torch.Tensor, world_R_body: torch.Tensor,
                   p_body_world_m: torch.Tensor, field: TorchDistanceField) -> torch.Tensor:
