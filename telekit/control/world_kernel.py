@@ -35,8 +35,7 @@ def world_collision_cost_cpu(p_spheres_body_m: torch.Tensor, p_bounds_body_m: to
     """(M,) unweighted world-collision cost of M states; the arguments are those of
     ``WorldCollisionCost.state_cost`` (``link_rows``: (L + 1,) first sphere row of each link)."""
     eta = activation_m
-    a = world_R_body / field.voxel_size_m  # as TorchDistanceField._index_planes
-    b = (p_body_world_m - field.origin_world_m) / field.voxel_size_m
+    a, b = field.index_transform(world_R_body, p_body_world_m)
     margin = bound_radius_m / field.voxel_size_m  # as lower_bound_body
     slack = 3 ** 0.5 * bound_radius_m
     cells = field.cell_tables()
@@ -55,15 +54,21 @@ def world_collision_cost_cpu(p_spheres_body_m: torch.Tensor, p_bounds_body_m: to
 
 
 @numba.njit(cache=True, nogil=True)
-def _index(a, b, x, y, z, k):
-    """Grid coordinate k of a body point: a[k, 0] x + a[k, 1] y + a[k, 2] z + b[k]."""
-    return a[k, 0] * x + a[k, 1] * y + a[k, 2] * z + b[k]
+def _locate(a, b, x, y, z, upper, upper_cell, strides, zero, g, clamped, i0):
+    """``_index_planes`` and ``_cell_index`` of one body point: fills its grid coordinates g,
+    their clamp into the sample box and the cell's lower corner i0; returns the cell index."""
+    for k in range(3):
+        g[k] = a[k, 0] * x + a[k, 1] * y + a[k, 2] * z + b[k]
+        clamped[k] = min(max(g[k], zero), upper[k])
+        i0[k] = min(np.floor(clamped[k]), upper_cell[k])
+    return int(i0[0] * strides[0] + i0[1] * strides[1] + i0[2])
 
 
 @numba.njit(cache=True, nogil=True)
-def _trilinear(corners, cell, tx, ty, tz):
-    """TorchDistanceField._trilinear of one cell (corner bits x, y, z)."""
+def _trilinear(corners, cell, clamped, i0):
+    """``TorchDistanceField._trilinear`` in a located cell (corner bits x, y, z)."""
     c = corners[cell]
+    tx, ty, tz = clamped[0] - i0[0], clamped[1] - i0[1], clamped[2] - i0[2]
     x0 = c[0] + (c[4] - c[0]) * tx
     x1 = c[1] + (c[5] - c[1]) * tx
     x2 = c[2] + (c[6] - c[2]) * tx
@@ -83,41 +88,27 @@ def _kernel(p, centres, link_rows, a, b, margin, slack, offset, radius, keep_lim
     for link in range(link_rows.size - 1):
         for m in range(cost.size):
             # step 1: the link's bounding ball (lower_bound_body)
-            x, y, z = centres[link, 0, m], centres[link, 1, m], centres[link, 2, m]
+            cell = _locate(a, b, centres[link, 0, m], centres[link, 1, m], centres[link, 2, m],
+                           upper, upper_cell, strides, zero, g, clamped, i0)
             leaves = False
             for k in range(3):
-                g[k] = _index(a, b, x, y, z, k)
-                room = min(g[k], upper[k] - g[k]) - margin[link]
-                leaves = leaves or room < sc[_LEAVES]
-                clamped[k] = min(max(g[k], zero), upper[k])
-                i0[k] = min(np.floor(clamped[k]), upper_cell[k])
-            if leaves:
-                ball = -sc[_INF]
-            else:
-                cell = int(i0[0] * strides[0] + i0[1] * strides[1] + i0[2])
-                ball = _trilinear(corners, cell, clamped[0] - i0[0], clamped[1] - i0[1],
-                                  clamped[2] - i0[2]) - slack[link]
+                leaves = leaves or min(g[k], upper[k] - g[k]) - margin[link] < sc[_LEAVES]
+            ball = -sc[_INF] if leaves else _trilinear(corners, cell, clamped, i0) - slack[link]
             link_cost = zero
             for s in range(link_rows[link], link_rows[link + 1]):
                 if not ball + offset[s] < sc[_NEAR]:
                     continue  # culled: the sphere costs exactly 0
                 # step 2: the sphere's cell (distance_body with cutoff radius + η)
-                x, y, z = p[s, 0, m], p[s, 1, m], p[s, 2, m]
+                cell = _locate(a, b, p[s, 0, m], p[s, 1, m], p[s, 2, m], upper, upper_cell,
+                               strides, zero, g, clamped, i0)
                 moved = zero
                 for k in range(3):
-                    g[k] = _index(a, b, x, y, z, k)
-                    clamped[k] = min(max(g[k], zero), upper[k])
-                    i0[k] = min(np.floor(clamped[k]), upper_cell[k])
-                    moved = abs(g[k] - clamped[k]) if k == 0 else moved + abs(g[k] - clamped[k])
+                    moved += abs(g[k] - clamped[k])
                 outside = moved > sc[_OUTSIDE_EPS]
-                cell = int(i0[0] * strides[0] + i0[1] * strides[1] + i0[2])
                 if not (sc[_OUTSIDE_M] if outside else cell_min[cell]) <= keep_limit[s]:
                     continue  # its distance exceeds r + η: 0
-                if outside:
-                    d = sc[_OUTSIDE_M] - radius[s]
-                else:
-                    d = _trilinear(corners, cell, clamped[0] - i0[0], clamped[1] - i0[1],
-                                   clamped[2] - i0[2]) - radius[s]
+                d = (sc[_OUTSIDE_M] if outside else _trilinear(corners, cell, clamped, i0)) \
+                    - radius[s]
                 # smoothed_penetration
                 if d > zero:
                     q = max(sc[_ETA] - d, zero)

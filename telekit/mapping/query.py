@@ -192,11 +192,17 @@ class TorchDistanceField:
         bound = self._trilinear(c, tx, ty, tz).view(g.shape[1:]) - 3 ** 0.5 * radii_m.view(-1, 1)
         return bound.masked_fill_(leaves, -torch.inf)
 
+    def index_transform(self, world_R_body: torch.Tensor, p_body_world_m: torch.Tensor
+                        ) -> tuple[torch.Tensor, torch.Tensor]:
+        """(a (3, 3), b (3,)) with grid index coordinates g_k = a_k0 x + a_k1 y + a_k2 z + b_k
+        of a point x in a frame posed at (R, p) in the world."""
+        return (world_R_body / self.voxel_size_m,
+                (p_body_world_m - self.origin_world_m) / self.voxel_size_m)
+
     def _index_planes(self, points: torch.Tensor, world_R_body: torch.Tensor,
                       p_body_world_m: torch.Tensor) -> torch.Tensor:
         """(3, S, M) grid index coordinates g = (R x + p − origin) / voxel of (S, 3, M) points."""
-        a = world_R_body / self.voxel_size_m
-        b = (p_body_world_m - self.origin_world_m) / self.voxel_size_m
+        a, b = self.index_transform(world_R_body, p_body_world_m)
         x, y, z = points.unbind(1)
         return torch.stack([a[k, 0] * x + a[k, 1] * y + a[k, 2] * z + b[k] for k in range(3)])
 
